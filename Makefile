@@ -1,0 +1,36 @@
+# Anima: `make demo` and `make test` set everything up on a fresh machine.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml requirements.lock | cksum | cut -d' ' -f1)
+export JAX_PLATFORMS ?= cpu
+
+.PHONY: install demo test bench lock clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml requirements.lock
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -c requirements.lock -e '.[dev]'
+	rm -f $(VENV)/.installed-*
+	touch $@
+
+# The main job on the bundled default: check the spec, then run the characters
+# (until training lands: a short rollout holding the initial pose, with metrics).
+demo: install
+	$(BIN)/anima check presets/velocity-run.yaml
+	$(BIN)/python -m anima.demo presets/velocity-run.yaml
+
+test: install
+	$(BIN)/python -m pytest
+
+bench: install
+	$(BIN)/anima bench
+
+# Re-pin every transitive dependency after changing pyproject.toml.
+lock:
+	$(BIN)/python -m pip freeze --exclude-editable | grep -v '^-e' > requirements.lock
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis

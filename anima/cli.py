@@ -1,0 +1,167 @@
+"""The ``anima`` command (DESIGN §6).
+
+Every user mistake gets one line naming the field and the rule on stderr and
+exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A user mistake: printed as one line, exit 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, not usage + error
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _load_spec(path: str):
+    from anima import spec as spec_lib
+
+    try:
+        return spec_lib.load(Path(path))
+    except spec_lib.SpecError as err:
+        raise UsageError(f"{path}: {err}") from None
+
+
+def cmd_labels(args) -> int:
+    from anima import info
+
+    rows = [{"name": l.name, "kind": l.kind, "unit": l.unit, "description": l.description}
+            for l in info.REGISTRY.values()]
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    width = max(len(r["name"]) for r in rows)
+    for r in rows:
+        unit = f"[{r['unit']}]" if r["unit"] else ""
+        print(f"{r['name']:<{width}}  {r['kind']:<8}  {unit:<8}  {r['description']}")
+    return 0
+
+
+def check_report(spec) -> dict:
+    """What ``anima check --json`` prints: DESIGN §6's contract."""
+    from anima import env, symmetry
+
+    char = spec.character_desc
+    actions = symmetry.layout(char, spec.symmetry)
+    return {
+        "obs_dim": env.observation_size(spec),
+        "action_dim": actions.dim,
+        "full_action_dim": actions.full_dim,
+        "rewards": [
+            {"name": t.name, "label": t.label, "objective": t.objective, "tol_min": t.tol_min,
+             "tol_max": t.tol_max, "priority": t.priority, "auto": t.auto}
+            for t in spec.reward_terms()
+        ],
+        "realtime_info": [i.model_dump(mode="json") for i in spec.realtime_info],
+        "realtime_positions": [p.model_dump(mode="json") for p in spec.realtime_positions],
+        "symmetry": dict(spec.symmetry),
+        "locks": {b: list(k) for b, k in spec.locks.items()},
+        "scene": spec.scene.type,
+        "physics": spec.physics.model_dump(mode="json"),
+        "warnings": list(spec.warnings),
+    }
+
+
+def cmd_check(args) -> int:
+    spec = _load_spec(args.spec)
+    report = check_report(spec)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    for w in report["warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
+    print(f"{args.spec}: ok")
+    print(f"  obs_dim {report['obs_dim']}, action_dim {report['action_dim']}"
+          f" (full {report['full_action_dim']}), scene {report['scene']}")
+    print("  rewards:")
+    for r in report["rewards"]:
+        auto = "  (auto)" if r["auto"] else ""
+        print(f"    {r['name']:<22} {r['objective']:<8} {r['label']} tol {r['tol_min']}..{r['tol_max']}"
+              f"  p {r['priority']}{auto}")
+    for key in ("realtime_info", "realtime_positions"):
+        for item in report[key]:
+            print(f"  {key}: {item['label']} {item['min']}..{item['max']} {item['generation']}")
+    sym = {k: v for k, v in report["symmetry"].items() if v != "none"}
+    print(f"  symmetry: {sym or 'none'}")
+    print(f"  locks: {report['locks'] or 'none'}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from anima import bench
+
+    result = bench.run(nsims=tuple(args.nsim), seconds=args.seconds, spec_path=args.spec)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(bench.format_table(result))
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number (got {text!r})") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive (got {value})")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number (got {text!r})") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number (got {text})")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="anima", description="Train and steer physically simulated characters.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("labels", help="list the info labels")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_labels)
+
+    p = sub.add_parser("check", help="validate a spec and show what it defines")
+    p.add_argument("spec")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("bench", help="measure physics and environment throughput")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--nsim", type=_positive_int, nargs="+", default=[256, 1024])
+    p.add_argument("--seconds", type=_positive_float, default=3.0,
+                   help="measuring time per figure")
+    p.add_argument("--spec", default=None, help="spec to measure (default: presets/velocity-run.yaml)")
+    p.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except UsageError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

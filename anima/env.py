@@ -1,0 +1,333 @@
+"""The batched environment: B characters of one spec, stepped together.
+
+The physics backend steps the simulations and exposes raw state arrays; every
+thing above it (info values, observations, targets, rewards, terminations) is
+pure jax.numpy over those arrays, jitted once, so that the same code can run
+over MJX data later (DESIGN §5). One host loop per control step::
+
+    action --expand symmetry, map to PD targets--> backend.step --raw arrays-->
+    frame -> targets advance -> rewards, terminations, observations
+    -> reset the finished simulations -> new episodes' targets and observations
+
+Episodes end on a fall (terminated), at ``termination.max_seconds``
+(truncated), or when a simulation diverges (reset, counted, flagged in
+``info["diverged"]`` and never to be trained on). Observations returned for a
+finished simulation are those of its new episode; the last ones of the old
+episode are in ``info["final_obs"]`` (Gymnasium's same-step autoreset).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from anima import info as info_lib
+from anima import observations, rewards, symmetry, targets
+from anima.info import Frame
+from anima.physics.cpu import CpuBackend
+from anima.physics.model import Layout, build
+
+
+class EnvState(NamedTuple):
+    """What the environment carries between control steps (jax arrays)."""
+
+    key: jax.Array          # PRNG key
+    t: jax.Array            # int32 [B] control steps since the episode started
+    target: jax.Array       # float32 [B, C] real-time targets, by channel
+    phase: jax.Array        # float32 [B, C] sweep phases
+    action: jax.Array       # float32 [B, NA] the last full action applied
+    prev_action: jax.Array  # float32 [B, NA] the one before it
+    hold: jax.Array         # bool [C] channels whose target is held (e.g. by a slider)
+    held: jax.Array         # float32 [C] the held values
+
+
+class StepOut(NamedTuple):
+    obs: jax.Array           # float32 [B, O] observations of the new state (after resets)
+    reward: jax.Array        # float32 [B]
+    terminated: jax.Array    # bool [B]
+    truncated: jax.Array     # bool [B]
+    final_obs: jax.Array     # float32 [B, O] observations before any reset
+    terms: jax.Array         # float32 [B, T] each reward term
+    r_norm: jax.Array        # float32 [B, T] each term's normalized value
+    errors: jax.Array        # float32 [B, I] |target - current| of each real-time item
+    values: jax.Array        # float32 [B, C] current values of the real-time channels
+    target: jax.Array        # float32 [B, C] their targets (before any reset)
+
+
+@dataclasses.dataclass(frozen=True)
+class Static:
+    """Constants the jitted code closes over (numpy)."""
+
+    layout: Layout
+    names: tuple[str, ...]
+    roles: tuple[tuple[str, str], ...]
+    root: int
+    dof_lo: np.ndarray
+    dof_hi: np.ndarray
+    n_dof: int
+    actions: symmetry.ActionLayout
+    targets: targets.TargetTable
+    scalar_labels: tuple[str, ...]
+    position_labels: tuple[str, ...]
+    horizontal: np.ndarray      # bool [P]
+    terms: tuple                # RewardTerm
+    term_table: dict
+    max_steps: int
+    head_below: float | None
+    forbidden: np.ndarray       # bool [NB] bodies whose ground contact ends an episode
+
+
+def observation_size(spec) -> int:
+    """obs_dim of a spec, without building the physics."""
+    char = spec.character_desc
+    return observations.size(len(char.bodies), len(spec.realtime_info), len(spec.realtime_positions))
+
+
+def observation_names(spec) -> list[str]:
+    return observations.names(spec.character_desc.bodies,
+                              [i.label for i in spec.realtime_info],
+                              [p.label for p in spec.realtime_positions])
+
+
+def make_frame(raw, st: Static, action, prev_action) -> Frame:
+    """Gather the character's part of the backend's raw arrays into a Frame."""
+    lay = st.layout
+    ids = lay.body_ids
+    f32 = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
+    xpos = f32(raw.xpos)[:, ids]
+    cvel = f32(raw.cvel)[:, ids]
+    com = f32(raw.subtree_com)[:, ids[st.root]]
+    ang, lin = cvel[..., :3], cvel[..., 3:]
+    # cvel is the spatial velocity at the tree's centre of mass; move it to each origin
+    linvel = lin + jnp.cross(ang, xpos - com[:, None, :])
+    sensors = f32(raw.sensordata)
+    return Frame(
+        xpos=xpos,
+        xquat=f32(raw.xquat)[:, ids],
+        xipos=f32(raw.xipos)[:, ids],
+        linvel=linvel,
+        angvel=ang,
+        com=com,
+        com_vel=sensors[:, lay.com_vel_adr:lay.com_vel_adr + 3],
+        contact=(sensors[:, lay.contact_adr] > 0).astype(jnp.float32),
+        q=f32(raw.qpos)[:, lay.dof_qpos_adr],
+        qd=f32(raw.qvel)[:, lay.dof_qvel_adr],
+        torque=f32(raw.actuator_force)[:, lay.actuator_ids],
+        action=action,
+        prev_action=prev_action,
+        names=st.names,
+        roles=st.roles,
+    )
+
+
+def _channels(st: Static, frame: Frame):
+    """Current values of the real-time items: scalars [B, S], positions [B, P, 3], channels [B, C]."""
+    b = frame.xpos.shape[0]
+    scal = [info_lib.REGISTRY[n].fn(frame) for n in st.scalar_labels]
+    pos = [info_lib.REGISTRY[n].fn(frame) for n in st.position_labels]
+    scalars = jnp.stack(scal, -1) if scal else jnp.zeros((b, 0))
+    positions = jnp.stack(pos, 1) if pos else jnp.zeros((b, 0, 3))
+    return scalars, positions, jnp.concatenate([scalars, positions.reshape(b, -1)], -1)
+
+
+def _errors(st: Static, scalars, positions, target):
+    """|target − current| per real-time item, [B, I]; vertical zeroed for horizontal_only."""
+    b = scalars.shape[0]
+    s = scalars.shape[1]
+    err_s = jnp.abs(target[:, :s] - scalars)
+    delta = target[:, s:].reshape(b, -1, 3) - positions
+    delta = delta * jnp.where(st.horizontal[:, None], jnp.array([1.0, 1.0, 0.0]), 1.0)
+    return jnp.concatenate([err_s, jnp.linalg.norm(delta, axis=-1)], -1)
+
+
+def _observe(st: Static, frame, scalars, positions, target):
+    b = frame.xpos.shape[0]
+    s = scalars.shape[1]
+    return observations.observe(frame, st.root, scalars, target[:, :s],
+                                positions, target[:, s:].reshape(b, -1, 3))
+
+
+def _held(state: EnvState, target):
+    return jnp.where(state.hold, state.held, target)
+
+
+def controls(st: Static, action):
+    """Policy actions [B, A] -> full actions [B, NA], PD targets [B, ND] (rad), strengths [B, J]."""
+    full = st.actions.expand(jnp.clip(action, -1.0, 1.0))
+    unit = 0.5 * (full + 1.0)
+    target = st.dof_lo + unit[:, :st.n_dof] * (st.dof_hi - st.dof_lo)
+    return full, target, unit[:, st.n_dof:]
+
+
+def post_step(st: Static, state: EnvState, raw, full_action):
+    """Everything after the physics: (state, obs, reward, terminated, truncated, terms, ...)."""
+    frame = make_frame(raw, st, full_action, state.action)
+    key, k_adv = jax.random.split(state.key)
+    t = state.t + 1
+    target = _held(state, targets.advance(k_adv, st.targets, state.target, state.phase, t))
+    scalars, positions, chan = _channels(st, frame)
+    errors = _errors(st, scalars, positions, target)
+    # reward terms: manual ones read their label, auto ones their item's error
+    manual = [info_lib.REGISTRY[term.label].fn(frame) for term in st.terms if not term.auto]
+    b = frame.xpos.shape[0]
+    values = jnp.concatenate(
+        [jnp.stack(manual, -1) if manual else jnp.zeros((b, 0)), errors], -1)
+    terms, r_norm = rewards.evaluate_terms(values, st.term_table)
+    reward = terms.sum(-1)
+    fallen = jnp.zeros(b, bool)
+    if st.head_below is not None:
+        fallen |= info_lib.REGISTRY["HeadHeightRelFeet"].fn(frame) < st.head_below
+    fallen |= (frame.contact * st.forbidden).sum(-1) > 0
+    truncated = (t >= st.max_steps) & ~fallen
+    obs = _observe(st, frame, scalars, positions, target)
+    new = state._replace(key=key, t=t, target=target, action=full_action, prev_action=state.action)
+    return new, StepOut(obs, reward, fallen, truncated, obs, terms, r_norm, errors, chan, target)
+
+
+def begin_episodes(st: Static, state: EnvState, raw, starting):
+    """New episodes for the ``starting`` rows: targets drawn; observations of every row."""
+    zeros = jnp.zeros_like(state.action)
+    action = jnp.where(starting[:, None], zeros, state.action)
+    frame = make_frame(raw, st, action, action)
+    key, k_begin = jax.random.split(state.key)
+    scalars, positions, chan = _channels(st, frame)
+    target, phase = targets.begin(k_begin, st.targets, state.target, state.phase, chan, starting)
+    target = _held(state, target)
+    state = state._replace(
+        key=key, t=jnp.where(starting, 0, state.t), target=target, phase=phase,
+        action=action, prev_action=jnp.where(starting[:, None], zeros, state.prev_action))
+    return state, _observe(st, frame, scalars, positions, target)
+
+
+class Env:
+    """``nsim`` simulations of ``spec`` on the CPU backend (mujoco.batch)."""
+
+    def __init__(self, spec, nsim: int = 64, seed: int = 0, nthread: int = 0):
+        self.spec = spec
+        self.nsim = nsim
+        char = spec.character_desc
+        model, lay = build(
+            char, scene=spec.scene.type, scene_options=spec.scene.options,
+            pose_deg=spec.initial_pose, locks=spec.locks, sim_dt=spec.physics.sim_dt)
+        self.model, self.layout = model, lay
+        self.substeps = int(round(spec.physics.ctrl_dt / spec.physics.sim_dt))
+        self.ctrl_dt = spec.physics.ctrl_dt
+        self.backend = CpuBackend(model, lay, nsim, self.substeps, nthread=nthread)
+        terms = spec.reward_terms()  # manual terms first, then one auto term per item, in order
+        allowed = set(spec.termination.allowed_contacts)
+        self.static = Static(
+            layout=lay,
+            names=char.bodies,
+            roles=tuple(sorted(char.roles.items())),
+            root=char.bodies.index(char.root),
+            dof_lo=lay.dof_range[:, 0].astype(np.float32),
+            dof_hi=lay.dof_range[:, 1].astype(np.float32),
+            n_dof=char.n_dof,
+            actions=symmetry.layout(char, spec.symmetry),
+            targets=targets.table(spec, self.ctrl_dt),
+            scalar_labels=tuple(i.label for i in spec.realtime_info),
+            position_labels=tuple(p.label for p in spec.realtime_positions),
+            horizontal=np.array([p.horizontal_only for p in spec.realtime_positions], bool),
+            terms=terms,
+            term_table=rewards.term_table(terms),
+            max_steps=int(round(spec.termination.max_seconds / self.ctrl_dt)),
+            head_below=spec.termination.head_below,
+            forbidden=np.array([spec.termination.ground_contact and b not in allowed
+                                for b in char.bodies], np.float32),
+        )
+        self.obs_dim = observation_size(spec)
+        self.action_dim = self.static.actions.dim
+        self.full_action_dim = self.static.actions.full_dim
+        self.term_names = tuple(t.name for t in terms)
+        self.item_labels = self.static.scalar_labels + self.static.position_labels
+        self.channel_names = self.static.scalar_labels + tuple(
+            f"{p}.{c}" for p in self.static.position_labels for c in "xyz")
+        self.diverged_resets = 0
+        self._rng = np.random.default_rng(seed)
+        self._seed = seed
+        self._noise = np.deg2rad(spec.physics.reset_noise_deg)
+        self._controls = jax.jit(functools.partial(controls, self.static))
+        self._post = jax.jit(functools.partial(post_step, self.static))
+        self._begin = jax.jit(functools.partial(begin_episodes, self.static))
+        self.state: EnvState | None = None
+
+    # -- episodes -----------------------------------------------------------
+
+    def _reset_physics(self, ids: np.ndarray) -> None:
+        lay = self.layout
+        qpos = np.repeat(lay.qpos0[None], len(ids), 0)
+        if self._noise > 0:
+            adr = lay.dof_qpos_adr
+            noisy = qpos[:, adr] + self._rng.uniform(-self._noise, self._noise, (len(ids), len(adr)))
+            qpos[:, adr] = np.clip(noisy, lay.dof_range[:, 0], lay.dof_range[:, 1])
+        self.backend.reset(ids, qpos, np.repeat(lay.qvel0[None], len(ids), 0))
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Start a new episode in every simulation; returns observations [B, O]."""
+        if seed is not None:
+            self._seed = seed
+            self._rng = np.random.default_rng(seed)
+        self._reset_physics(np.arange(self.nsim))
+        c = self.static.targets.size
+        na = self.full_action_dim
+        self.state = EnvState(
+            key=jax.random.PRNGKey(self._seed),
+            t=jnp.zeros(self.nsim, jnp.int32),
+            target=jnp.zeros((self.nsim, c)), phase=jnp.zeros((self.nsim, c)),
+            action=jnp.zeros((self.nsim, na)), prev_action=jnp.zeros((self.nsim, na)),
+            hold=jnp.zeros(c, bool), held=jnp.zeros(c),
+        )
+        self.state, obs = self._begin(self.state, self.backend.raw(), jnp.ones(self.nsim, bool))
+        return np.asarray(obs)
+
+    def hold_targets(self, values: dict[str, float] | None) -> None:
+        """Hold real-time targets fixed (channel name -> value); None releases them all."""
+        c = self.static.targets.size
+        hold, held = np.zeros(c, bool), np.zeros(c, np.float32)
+        for name, value in (values or {}).items():
+            if name in self.static.position_labels:
+                k = self.channel_names.index(f"{name}.x")
+                hold[k:k + 3], held[k:k + 3] = True, np.broadcast_to(value, 3)
+                continue
+            k = self.channel_names.index(name)
+            hold[k], held[k] = True, value
+        self.state = self.state._replace(hold=jnp.asarray(hold), held=jnp.asarray(held))
+
+    # -- stepping -----------------------------------------------------------
+
+    def step(self, action) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """Apply ``action`` (float32 [B, A] in [-1, 1]) for one control step.
+
+        Returns (obs, reward, terminated, truncated, info) as numpy arrays;
+        info holds final_obs, diverged, terms, r_norm, errors and values.
+        """
+        if self.state is None:
+            raise RuntimeError("call reset() before step()")
+        full, pd_target, strength = self._controls(jnp.asarray(action, jnp.float32))
+        diverged = self.backend.step(np.asarray(pd_target), np.asarray(strength))
+        self.state, out = self._post(self.state, self.backend.raw(), full)
+        terminated = np.asarray(out.terminated)
+        truncated = np.asarray(out.truncated) | diverged
+        reward = np.where(diverged, 0.0, np.asarray(out.reward)).astype(np.float32)
+        done = terminated | truncated
+        obs = out.obs
+        if done.any():
+            ids = np.flatnonzero(done)
+            self.diverged_resets += int(diverged.sum())
+            self._reset_physics(ids)
+            self.state, obs = self._begin(self.state, self.backend.raw(), jnp.asarray(done))
+        final_obs = np.asarray(out.final_obs)
+        info = {
+            "final_obs": final_obs, "diverged": diverged, "terms": np.asarray(out.terms),
+            "r_norm": np.asarray(out.r_norm), "errors": np.asarray(out.errors),
+            "values": np.asarray(out.values), "targets": np.asarray(out.target),
+        }
+        return np.asarray(obs), reward, terminated, truncated & ~terminated, info
+
+    def close(self) -> None:
+        self.backend = None

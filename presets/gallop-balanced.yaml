@@ -1,0 +1,18 @@
+# gallop-balanced — the seed's §5.5, Figure 28 pose: the velocity run with the
+# symmetry of the gallop preset and the spine, chest and head rotation locked
+# (artificial balance: steadier runs, tighter tracking).
+character: walker
+scene: {type: flat}
+initial_pose: run_ready
+realtime_info:
+  - label: CoMVelX
+    min: 0.0
+    max: 3.0
+    generation: sweep
+    period_s: 10.0
+    error_reward: {tol_min: 0.05, tol_max: 1.9, priority: 0.4}
+rewards:
+  - {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 1.9, priority: 0.1}
+training: {preset: fast}
+symmetry: {thighs: A, shins: S, feet: none, arms: S, forearms: S}
+locks: {spine: [rotation], chest: [rotation], head: [rotation]}

@@ -1,0 +1,24 @@
+# squat — the seed's §5.2.4, Figures 37-40: pelvis height follows a slider.
+# Seed: PelvisHeight [1.0, 2.5] units -> 0.45..0.95 m (scaled to our pelvis,
+# which stands at 0.95 m); minimize AngVelSumMag 0..50 p 0.1 (rad/s, unscaled);
+# minimize CoMHorDistToFeet (seed tolerance not given: 0.05..0.3 m, p 0.2);
+# all pairs symmetric; head and chest rotation and the feet's translation locked.
+character: walker
+scene: {type: flat}
+initial_pose: crouch
+realtime_info:
+  - label: PelvisHeight
+    min: 0.45
+    max: 0.95
+    generation: random_at_episode_start
+rewards:
+  - {label: AngVelSumMag, objective: minimize, tol_min: 0.0, tol_max: 50.0, priority: 0.1}
+  - {label: CoMHorDistToFeet, objective: minimize, tol_min: 0.05, tol_max: 0.3, priority: 0.2}
+symmetry: {thighs: S, shins: S, feet: S, arms: S, forearms: S}
+locks:
+  head: [rotation]
+  chest: [rotation]
+  left_foot: [translation]
+  right_foot: [translation]
+termination: {head_below: 0.3}
+training: {preset: fast}
