@@ -1,0 +1,3 @@
+"""Test plugin that fails at import."""
+
+raise RuntimeError("boom")

@@ -1,0 +1,13 @@
+"""Test plugin: adds one scalar and one position label to the info registry."""
+
+from anima.info import label
+
+
+@label(unit="m", description="Forward (world x) position of the left hand")
+def LeftHandX(f):
+    return f.pos("left_hand")[:, 0]
+
+
+@label(kind="position", unit="m", description="Midpoint of the hands")
+def HandsMid(f):
+    return 0.5 * (f.pos("left_hand") + f.pos("right_hand"))
