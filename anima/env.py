@@ -269,14 +269,17 @@ class Env:
 
     def reset(self, seed: int | None = None) -> np.ndarray:
         """Start a new episode in every simulation; returns observations [B, O]."""
-        if seed is not None:
-            self._seed = seed
-            self._rng = np.random.default_rng(seed)
+        if seed is not None or self.state is None:
+            self._seed = self._seed if seed is None else seed
+            self._rng = np.random.default_rng(self._seed)
+            key = jax.random.PRNGKey(self._seed)
+        else:  # no new seed: the random streams carry on
+            key = self.state.key
         self._reset_physics(np.arange(self.nsim))
         c = self.static.targets.size
         na = self.full_action_dim
         self.state = EnvState(
-            key=jax.random.PRNGKey(self._seed),
+            key=key,
             t=jnp.zeros(self.nsim, jnp.int32),
             target=jnp.zeros((self.nsim, c)), phase=jnp.zeros((self.nsim, c)),
             action=jnp.zeros((self.nsim, na)), prev_action=jnp.zeros((self.nsim, na)),
@@ -309,7 +312,7 @@ class Env:
         if self.state is None:
             raise RuntimeError("call reset() before step()")
         full, pd_target, strength = self._controls(jnp.asarray(action, jnp.float32))
-        diverged = self.backend.step(np.asarray(pd_target), np.asarray(strength))
+        diverged = self.backend.step(np.asarray(pd_target, np.float64), np.asarray(strength, np.float64))
         self.state, out = self._post(self.state, self.backend.raw(), full)
         terminated = np.asarray(out.terminated)
         truncated = np.asarray(out.truncated) | diverged
