@@ -38,7 +38,8 @@ class VectorEnv(gym.vector.VectorEnv):
         return self.env.reset(seed).astype(np.float32), {}
 
     def step(self, actions):
-        obs, reward, terminated, truncated, info = self.env.step(np.asarray(actions, np.float32))
+        obs, reward, terminated, truncated, info = self.env.step(
+            np.asarray(actions, np.float32), final_obs="all")
         done = terminated | truncated
         infos = {"diverged": info["diverged"]}
         if done.any():
@@ -63,7 +64,7 @@ class SingleEnv(gym.Env):
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(
-            np.asarray(action, np.float32).reshape(1, -1))
+            np.asarray(action, np.float32).reshape(1, -1), final_obs="all")
         if terminated[0] or truncated[0]:
             obs = info["final_obs"]  # the episode's last state; reset() starts the next
         return (obs[0].astype(np.float32), float(reward[0]), bool(terminated[0]),

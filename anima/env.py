@@ -12,8 +12,10 @@ over MJX data later (DESIGN §5). One host loop per control step::
 Episodes end on a fall (terminated), at ``termination.max_seconds``
 (truncated), or when a simulation diverges (reset, counted, flagged in
 ``info["diverged"]`` and never to be trained on). Observations returned for a
-finished simulation are those of its new episode; the last ones of the old
-episode are in ``info["final_obs"]`` (Gymnasium's same-step autoreset).
+finished simulation are those of its new episode; the last ones of a
+truncated episode, which a learner bootstraps from, are in
+``info["final_obs"]`` (Gymnasium's same-step autoreset). Observations are
+computed once per step: after the resets, for every row at once.
 """
 
 from __future__ import annotations
@@ -47,16 +49,16 @@ class EnvState(NamedTuple):
 
 
 class StepOut(NamedTuple):
-    obs: jax.Array           # float32 [B, O] observations of the new state (after resets)
+    """What a control step measured, before any reset (jax arrays)."""
+
     reward: jax.Array        # float32 [B]
-    terminated: jax.Array    # bool [B]
-    truncated: jax.Array     # bool [B]
-    final_obs: jax.Array     # float32 [B, O] observations before any reset
+    terminated: jax.Array    # bool [B] fell
+    truncated: jax.Array     # bool [B] reached the episode length
     terms: jax.Array         # float32 [B, T] each reward term
     r_norm: jax.Array        # float32 [B, T] each term's normalized value
     errors: jax.Array        # float32 [B, I] |target - current| of each real-time item
     values: jax.Array        # float32 [B, C] current values of the real-time channels
-    target: jax.Array        # float32 [B, C] their targets (before any reset)
+    target: jax.Array        # float32 [B, C] their targets
 
 
 @dataclasses.dataclass(frozen=True)
@@ -157,15 +159,19 @@ def _held(state: EnvState, target):
 
 
 def controls(st: Static, action):
-    """Policy actions [B, A] -> full actions [B, NA], PD targets [B, ND] (rad), strengths [B, J]."""
-    full = st.actions.expand(jnp.clip(action, -1.0, 1.0))
+    """Policy actions [B, A] -> full actions [B, NA], PD targets [B, ND] (rad), strengths [B, J].
+
+    Written with array methods only, so it runs on numpy (the CPU backend's
+    host loop) and on jax arrays (jitted, for a device backend) alike.
+    """
+    full = st.actions.expand(action.clip(-1.0, 1.0))
     unit = 0.5 * (full + 1.0)
     target = st.dof_lo + unit[:, :st.n_dof] * (st.dof_hi - st.dof_lo)
     return full, target, unit[:, st.n_dof:]
 
 
-def post_step(st: Static, state: EnvState, raw, full_action):
-    """Everything after the physics: (state, obs, reward, terminated, truncated, terms, ...)."""
+def evaluate(st: Static, state: EnvState, raw, full_action):
+    """Everything after the physics but the observations: (state, StepOut)."""
     frame = make_frame(raw, st, full_action, state.action)
     key, k_adv = jax.random.split(state.key)
     t = state.t + 1
@@ -178,29 +184,34 @@ def post_step(st: Static, state: EnvState, raw, full_action):
     values = jnp.concatenate(
         [jnp.stack(manual, -1) if manual else jnp.zeros((b, 0)), errors], -1)
     terms, r_norm = rewards.evaluate_terms(values, st.term_table)
-    reward = terms.sum(-1)
     fallen = jnp.zeros(b, bool)
     if st.head_below is not None:
         fallen |= info_lib.REGISTRY["HeadHeightRelFeet"].fn(frame) < st.head_below
     fallen |= (frame.contact * st.forbidden).sum(-1) > 0
     truncated = (t >= st.max_steps) & ~fallen
-    obs = _observe(st, frame, scalars, positions, target)
     new = state._replace(key=key, t=t, target=target, action=full_action, prev_action=state.action)
-    return new, StepOut(obs, reward, fallen, truncated, obs, terms, r_norm, errors, chan, target)
+    return new, StepOut(terms.sum(-1), fallen, truncated, terms, r_norm, errors, chan, target)
+
+
+def observe(st: Static, state: EnvState, raw):
+    """Observations of the current state, float32 [B, O]."""
+    frame = make_frame(raw, st, state.action, state.prev_action)
+    scalars, positions, _ = _channels(st, frame)
+    return _observe(st, frame, scalars, positions, state.target)
 
 
 def begin_episodes(st: Static, state: EnvState, raw, starting):
-    """New episodes for the ``starting`` rows: targets drawn; observations of every row."""
+    """New episodes for the ``starting`` rows (targets drawn); observations of every row."""
     zeros = jnp.zeros_like(state.action)
     action = jnp.where(starting[:, None], zeros, state.action)
-    frame = make_frame(raw, st, action, action)
+    prev_action = jnp.where(starting[:, None], zeros, state.prev_action)
+    frame = make_frame(raw, st, action, prev_action)
     key, k_begin = jax.random.split(state.key)
     scalars, positions, chan = _channels(st, frame)
     target, phase = targets.begin(k_begin, st.targets, state.target, state.phase, chan, starting)
     target = _held(state, target)
-    state = state._replace(
-        key=key, t=jnp.where(starting, 0, state.t), target=target, phase=phase,
-        action=action, prev_action=jnp.where(starting[:, None], zeros, state.prev_action))
+    state = state._replace(key=key, t=jnp.where(starting, 0, state.t), target=target,
+                           phase=phase, action=action, prev_action=prev_action)
     return state, _observe(st, frame, scalars, positions, target)
 
 
@@ -251,8 +262,8 @@ class Env:
         self._rng = np.random.default_rng(seed)
         self._seed = seed
         self._noise = np.deg2rad(spec.physics.reset_noise_deg)
-        self._controls = jax.jit(functools.partial(controls, self.static))
-        self._post = jax.jit(functools.partial(post_step, self.static))
+        self._evaluate = jax.jit(functools.partial(evaluate, self.static))
+        self._observe = jax.jit(functools.partial(observe, self.static))
         self._begin = jax.jit(functools.partial(begin_episodes, self.static))
         self.state: EnvState | None = None
 
@@ -303,34 +314,42 @@ class Env:
 
     # -- stepping -----------------------------------------------------------
 
-    def step(self, action) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+    def step(self, action, final_obs: str = "truncated"):
         """Apply ``action`` (float32 [B, A] in [-1, 1]) for one control step.
 
-        Returns (obs, reward, terminated, truncated, info) as numpy arrays;
-        info holds final_obs, diverged, terms, r_norm, errors and values.
+        Returns (obs, reward, terminated, truncated, info) as numpy arrays. A
+        finished simulation is reset at once and ``obs`` is its new episode's;
+        ``info["final_obs"]`` holds the old episode's last observations for the
+        truncated rows (all finished rows with ``final_obs="all"``; other rows
+        repeat ``obs``), the ones a learner bootstraps from. info also holds
+        diverged, terms, r_norm, errors, values and targets (before resets).
         """
         if self.state is None:
             raise RuntimeError("call reset() before step()")
-        full, pd_target, strength = self._controls(jnp.asarray(action, jnp.float32))
-        diverged = self.backend.step(np.asarray(pd_target, np.float64), np.asarray(strength, np.float64))
-        self.state, out = self._post(self.state, self.backend.raw(), full)
-        terminated = np.asarray(out.terminated)
+        full, pd_target, strength = controls(self.static, np.asarray(action, np.float32))
+        diverged = self.backend.step(pd_target.astype(np.float64), strength.astype(np.float64))
+        raw = self.backend.raw()
+        self.state, out = self._evaluate(self.state, raw, full)
+        terminated = np.asarray(out.terminated) & ~diverged
         truncated = np.asarray(out.truncated) | diverged
-        reward = np.where(diverged, 0.0, np.asarray(out.reward)).astype(np.float32)
         done = terminated | truncated
-        obs = out.obs
+        wanted = (done if final_obs == "all" else truncated) & ~diverged
+        last = np.asarray(self._observe(self.state, raw)) if wanted.any() else None
         if done.any():
-            ids = np.flatnonzero(done)
             self.diverged_resets += int(diverged.sum())
-            self._reset_physics(ids)
-            self.state, obs = self._begin(self.state, self.backend.raw(), jnp.asarray(done))
-        final_obs = np.asarray(out.final_obs)
+            self._reset_physics(np.flatnonzero(done))
+            raw = self.backend.raw()
+        self.state, obs = self._begin(self.state, raw, jnp.asarray(done))
+        obs = np.asarray(obs)
         info = {
-            "final_obs": final_obs, "diverged": diverged, "terms": np.asarray(out.terms),
-            "r_norm": np.asarray(out.r_norm), "errors": np.asarray(out.errors),
-            "values": np.asarray(out.values), "targets": np.asarray(out.target),
+            "final_obs": obs if last is None else np.where(wanted[:, None], last, obs),
+            "diverged": diverged,
+            "terms": np.asarray(out.terms), "r_norm": np.asarray(out.r_norm),
+            "errors": np.asarray(out.errors), "values": np.asarray(out.values),
+            "targets": np.asarray(out.target),
         }
-        return np.asarray(obs), reward, terminated, truncated & ~terminated, info
+        reward = np.where(diverged, 0.0, np.asarray(out.reward)).astype(np.float32)
+        return obs, reward, terminated, truncated, info
 
     def close(self) -> None:
         self.backend = None

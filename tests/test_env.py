@@ -126,7 +126,7 @@ rewards: [{label: HeadHeight, objective: maximize, tol_min: 0, tol_max: 2, prior
     limp = np.tile(rollout.hold_pose_action(env), (2, 1))
     limp[:, -len(spec.character_desc.joints):] = -1.0  # strength 0
     for step in range(1, 200):
-        obs, _, terminated, truncated, inf = env.step(limp)
+        obs, _, terminated, truncated, inf = env.step(limp, final_obs="all")
         if terminated.any():
             break
     assert terminated.all() and not truncated.any(), "a limp character must fall"
