@@ -31,9 +31,10 @@ def _side(side: str) -> tuple[Joint, ...]:
             lo, hi = -hi, -lo
         return Dof(f"{side}_{joint}_{dof_name}", axis, (lo, hi), mirror)
 
-    def joint(name: str, dofs, limit: float) -> Joint:
-        return Joint(f"{side}_{name}", tuple(dofs), torque_limit=limit, kp=limit * 2.0,
-                     kv=limit * 0.1)
+    def joint(name: str, dofs, limit: float, kp: float = 2.0, kv: float = 0.1) -> Joint:
+        # kp, kv: gains per N·m of torque limit
+        return Joint(f"{side}_{name}", tuple(dofs), torque_limit=limit, kp=limit * kp,
+                     kv=limit * kv)
 
     return (
         joint("thigh", [dof("thigh", "flex", Y, -90, 60, +1),
@@ -41,7 +42,10 @@ def _side(side: str) -> tuple[Joint, ...]:
         joint("shin", [dof("shin", "flex", Y, 0, 120, +1)], 250.0),
         joint("foot", [dof("foot", "flex", Y, -20, 20, +1),
                        dof("foot", "invert", X, -20, 20, -1),
-                       dof("foot", "twist", Z, -20, 20, -1)], 120.0),
+                       dof("foot", "twist", Z, -20, 20, -1)], 120.0,
+              # stiff ankles: two ankles must out-stiffen gravity's toppling torque
+              # (about m·g·h_com = 70·9.81·0.99 ≈ 680 N·m/rad) to stand on PD alone
+              kp=5.0),
         joint("upper_arm", [dof("upper_arm", "flex", NY, -60, 120, +1),
                             dof("upper_arm", "abduct", X, -100, 100, -1)], 100.0),
         joint("forearm", [dof("forearm", "flex", NY, 0, 160, +1)], 80.0),

@@ -1,0 +1,188 @@
+<!--
+  The seed's Walker (ML-Agents' Walker) at human proportions: 1.70 m, 70 kg.
+
+  16 bodies, 13 actuated joints, 26 hinge DoFs; hands are fixed to the forearms.
+  Names, axes, ranges, gains and torque limits must match the descriptor in
+  walker.py (tests/test_physics.py checks them).  Conventions: x forward, y left,
+  z up.  With every joint angle at 0 the character stands upright, arms hanging,
+  feet flat; anima.physics.model.build places it on the ground.
+
+  Contacts: character geoms (class "walker") have contype=1 conaffinity=0, scene
+  geoms contype=0 conaffinity=1, so the character collides with the world only.
+  This file holds only the character; anima.scenes adds the world.
+
+  Key heights (pelvis origin at 1.00): ankle 0.08, knee 0.51, hip 0.94,
+  shoulder 1.44, neck 1.48, top of the head 1.70; centre of mass 0.99.
+  Masses (kg): pelvis 10, spine 7, chest 15, head 5, thigh 8, shin 3.6,
+  foot 1.1, upper arm 2, forearm 1.3, hand 0.5: 70 in all.
+
+  Physics: implicitfast, so that the actuators' damping (kv) is integrated
+  implicitly and stays stable at sim_dt 0.005 with light distal segments;
+  Newton with a small iteration cap (it converges in 1-2 iterations on
+  average here; the cap only bounds the rare hard step); dense Jacobians
+  (nv is 32). Joint armature (0.02, feet 0.04) and a little passive damping
+  (1 N·m·s/rad) keep limp joints (strength 0) well behaved. Gains: kp =
+  2 x torque limit (ML-Agents' Walker ratio), kv = 0.1 x torque limit; the
+  ankles kp = 5 x limit, so that standing upright on PD alone is stable.
+-->
+<mujoco model="walker">
+  <compiler angle="degree" autolimits="true"/>
+
+  <option timestep="0.005" integrator="implicitfast" solver="Newton" iterations="6"
+          ls_iterations="6" tolerance="1e-6" cone="pyramidal" jacobian="dense">
+    <flag energy="disable" filterparent="enable"/>
+  </option>
+
+  <visual>
+    <global offwidth="1280" offheight="720"/>
+  </visual>
+
+  <default>
+    <default class="walker">
+      <joint type="hinge" armature="0.02" damping="1" limited="true"/>
+      <geom contype="1" conaffinity="0" condim="3" friction="1 0.02 0.001"
+            solref="0.015 1" rgba="0.80 0.60 0.45 1"/>
+      <position forcelimited="true" inheritrange="1"/>
+      <default class="foot">
+        <joint armature="0.04"/>
+        <geom rgba="0.25 0.25 0.30 1"/>
+      </default>
+    </default>
+  </default>
+
+  <worldbody>
+    <body name="pelvis" childclass="walker" pos="0 0 1.0">
+      <freejoint name="root"/>
+      <camera name="track" mode="trackcom" pos="0 -4 0.3" xyaxes="1 0 0 0 0.2 1"/>
+      <geom name="pelvis" type="capsule" fromto="0 -0.08 0  0 0.08 0" size="0.09" mass="10"/>
+
+      <body name="spine" pos="0 0 0.10">
+        <joint name="spine_flex" axis="0 1 0" range="-20 20"/>
+        <joint name="spine_twist" axis="0 0 1" range="-20 20"/>
+        <joint name="spine_bend" axis="1 0 0" range="-15 15"/>
+        <geom name="spine" type="capsule" fromto="0 -0.07 0.04  0 0.07 0.04" size="0.08" mass="7"/>
+
+        <body name="chest" pos="0 0 0.14">
+          <joint name="chest_flex" axis="0 1 0" range="-20 20"/>
+          <joint name="chest_twist" axis="0 0 1" range="-20 20"/>
+          <joint name="chest_bend" axis="1 0 0" range="-15 15"/>
+          <geom name="chest" type="capsule" fromto="0 -0.08 0.11  0 0.08 0.11" size="0.11" mass="15"/>
+
+          <body name="head" pos="0 0 0.24">
+            <joint name="head_flex" axis="0 -1 0" range="-30 10"/>
+            <joint name="head_twist" axis="0 0 1" range="-20 20"/>
+            <geom name="neck" type="capsule" fromto="0 0 0  0 0 0.05" size="0.045" mass="1"/>
+            <geom name="head" type="sphere" pos="0.01 0 0.12" size="0.10" mass="4"/>
+          </body>
+
+          <body name="left_upper_arm" pos="0 0.20 0.20">
+            <joint name="left_upper_arm_flex" axis="0 -1 0" range="-60 120"/>
+            <joint name="left_upper_arm_abduct" axis="1 0 0" range="-100 100"/>
+            <geom name="left_upper_arm" type="capsule" fromto="0 0 0  0 0 -0.25" size="0.045" mass="2"/>
+            <body name="left_forearm" pos="0 0 -0.29">
+              <joint name="left_forearm_flex" axis="0 -1 0" range="0 160"/>
+              <geom name="left_forearm" type="capsule" fromto="0 0 0  0 0 -0.22" size="0.038" mass="1.3"/>
+              <body name="left_hand" pos="0 0 -0.27">
+                <geom name="left_hand" type="capsule" fromto="0 0 0  0 0 -0.06" size="0.04" mass="0.5"/>
+              </body>
+            </body>
+          </body>
+
+          <body name="right_upper_arm" pos="0 -0.20 0.20">
+            <joint name="right_upper_arm_flex" axis="0 -1 0" range="-60 120"/>
+            <joint name="right_upper_arm_abduct" axis="1 0 0" range="-100 100"/>
+            <geom name="right_upper_arm" type="capsule" fromto="0 0 0  0 0 -0.25" size="0.045" mass="2"/>
+            <body name="right_forearm" pos="0 0 -0.29">
+              <joint name="right_forearm_flex" axis="0 -1 0" range="0 160"/>
+              <geom name="right_forearm" type="capsule" fromto="0 0 0  0 0 -0.22" size="0.038" mass="1.3"/>
+              <body name="right_hand" pos="0 0 -0.27">
+                <geom name="right_hand" type="capsule" fromto="0 0 0  0 0 -0.06" size="0.04" mass="0.5"/>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+
+      <body name="left_thigh" pos="0 0.09 -0.06">
+        <joint name="left_thigh_flex" axis="0 1 0" range="-90 60"/>
+        <joint name="left_thigh_abduct" axis="1 0 0" range="-40 40"/>
+        <geom name="left_thigh" type="capsule" fromto="0 0 -0.02  0 0 -0.39" size="0.07" mass="8"/>
+        <body name="left_shin" pos="0 0 -0.43">
+          <joint name="left_shin_flex" axis="0 1 0" range="0 120"/>
+          <geom name="left_shin" type="capsule" fromto="0 0 -0.02  0 0 -0.34" size="0.05" mass="3.6"/>
+          <body name="left_foot" childclass="foot" pos="0 0 -0.43">
+            <joint name="left_foot_flex" axis="0 1 0" range="-20 20"/>
+            <joint name="left_foot_invert" axis="1 0 0" range="-20 20"/>
+            <joint name="left_foot_twist" axis="0 0 1" range="-20 20"/>
+            <geom name="left_foot" type="box" pos="0.05 0 -0.05" size="0.125 0.05 0.03" mass="1.1"/>
+          </body>
+        </body>
+      </body>
+
+      <body name="right_thigh" pos="0 -0.09 -0.06">
+        <joint name="right_thigh_flex" axis="0 1 0" range="-90 60"/>
+        <joint name="right_thigh_abduct" axis="1 0 0" range="-40 40"/>
+        <geom name="right_thigh" type="capsule" fromto="0 0 -0.02  0 0 -0.39" size="0.07" mass="8"/>
+        <body name="right_shin" pos="0 0 -0.43">
+          <joint name="right_shin_flex" axis="0 1 0" range="0 120"/>
+          <geom name="right_shin" type="capsule" fromto="0 0 -0.02  0 0 -0.34" size="0.05" mass="3.6"/>
+          <body name="right_foot" childclass="foot" pos="0 0 -0.43">
+            <joint name="right_foot_flex" axis="0 1 0" range="-20 20"/>
+            <joint name="right_foot_invert" axis="1 0 0" range="-20 20"/>
+            <joint name="right_foot_twist" axis="0 0 1" range="-20 20"/>
+            <geom name="right_foot" type="box" pos="0.05 0 -0.05" size="0.125 0.05 0.03" mass="1.1"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <position class="walker" name="spine_flex" joint="spine_flex" kp="500" kv="25" forcerange="-250 250"/>
+    <position class="walker" name="spine_twist" joint="spine_twist" kp="500" kv="25" forcerange="-250 250"/>
+    <position class="walker" name="spine_bend" joint="spine_bend" kp="500" kv="25" forcerange="-250 250"/>
+    <position class="walker" name="chest_flex" joint="chest_flex" kp="400" kv="20" forcerange="-200 200"/>
+    <position class="walker" name="chest_twist" joint="chest_twist" kp="400" kv="20" forcerange="-200 200"/>
+    <position class="walker" name="chest_bend" joint="chest_bend" kp="400" kv="20" forcerange="-200 200"/>
+    <position class="walker" name="head_flex" joint="head_flex" kp="120" kv="6" forcerange="-60 60"/>
+    <position class="walker" name="head_twist" joint="head_twist" kp="120" kv="6" forcerange="-60 60"/>
+    <position class="walker" name="left_thigh_flex" joint="left_thigh_flex" kp="600" kv="30" forcerange="-300 300"/>
+    <position class="walker" name="left_thigh_abduct" joint="left_thigh_abduct" kp="600" kv="30" forcerange="-300 300"/>
+    <position class="walker" name="left_shin_flex" joint="left_shin_flex" kp="500" kv="25" forcerange="-250 250"/>
+    <position class="walker" name="left_foot_flex" joint="left_foot_flex" kp="600" kv="12" forcerange="-120 120"/>
+    <position class="walker" name="left_foot_invert" joint="left_foot_invert" kp="600" kv="12" forcerange="-120 120"/>
+    <position class="walker" name="left_foot_twist" joint="left_foot_twist" kp="600" kv="12" forcerange="-120 120"/>
+    <position class="walker" name="left_upper_arm_flex" joint="left_upper_arm_flex" kp="200" kv="10" forcerange="-100 100"/>
+    <position class="walker" name="left_upper_arm_abduct" joint="left_upper_arm_abduct" kp="200" kv="10" forcerange="-100 100"/>
+    <position class="walker" name="left_forearm_flex" joint="left_forearm_flex" kp="160" kv="8" forcerange="-80 80"/>
+    <position class="walker" name="right_thigh_flex" joint="right_thigh_flex" kp="600" kv="30" forcerange="-300 300"/>
+    <position class="walker" name="right_thigh_abduct" joint="right_thigh_abduct" kp="600" kv="30" forcerange="-300 300"/>
+    <position class="walker" name="right_shin_flex" joint="right_shin_flex" kp="500" kv="25" forcerange="-250 250"/>
+    <position class="walker" name="right_foot_flex" joint="right_foot_flex" kp="600" kv="12" forcerange="-120 120"/>
+    <position class="walker" name="right_foot_invert" joint="right_foot_invert" kp="600" kv="12" forcerange="-120 120"/>
+    <position class="walker" name="right_foot_twist" joint="right_foot_twist" kp="600" kv="12" forcerange="-120 120"/>
+    <position class="walker" name="right_upper_arm_flex" joint="right_upper_arm_flex" kp="200" kv="10" forcerange="-100 100"/>
+    <position class="walker" name="right_upper_arm_abduct" joint="right_upper_arm_abduct" kp="200" kv="10" forcerange="-100 100"/>
+    <position class="walker" name="right_forearm_flex" joint="right_forearm_flex" kp="160" kv="8" forcerange="-80 80"/>
+  </actuator>
+
+  <sensor>
+    <contact name="contact_pelvis" body1="pelvis" body2="world" data="found"/>
+    <contact name="contact_spine" body1="spine" body2="world" data="found"/>
+    <contact name="contact_chest" body1="chest" body2="world" data="found"/>
+    <contact name="contact_head" body1="head" body2="world" data="found"/>
+    <contact name="contact_left_thigh" body1="left_thigh" body2="world" data="found"/>
+    <contact name="contact_left_shin" body1="left_shin" body2="world" data="found"/>
+    <contact name="contact_left_foot" body1="left_foot" body2="world" data="found"/>
+    <contact name="contact_right_thigh" body1="right_thigh" body2="world" data="found"/>
+    <contact name="contact_right_shin" body1="right_shin" body2="world" data="found"/>
+    <contact name="contact_right_foot" body1="right_foot" body2="world" data="found"/>
+    <contact name="contact_left_upper_arm" body1="left_upper_arm" body2="world" data="found"/>
+    <contact name="contact_left_forearm" body1="left_forearm" body2="world" data="found"/>
+    <contact name="contact_left_hand" body1="left_hand" body2="world" data="found"/>
+    <contact name="contact_right_upper_arm" body1="right_upper_arm" body2="world" data="found"/>
+    <contact name="contact_right_forearm" body1="right_forearm" body2="world" data="found"/>
+    <contact name="contact_right_hand" body1="right_hand" body2="world" data="found"/>
+    <subtreelinvel name="com_vel" body="pelvis"/>
+  </sensor>
+</mujoco>

@@ -1,0 +1,64 @@
+"""Physics backends behind one small interface.
+
+A backend steps ``nsim`` simulations of one compiled model (see
+:func:`anima.physics.model.build`) and exposes the full MuJoCo state arrays as a
+:class:`RawState`; everything above it (info labels, observations, rewards) is
+array code that gathers what it needs using the :class:`~anima.physics.model.Layout`.
+
+Backends: :class:`anima.physics.cpu.CpuBackend` (``mujoco.batch``); an MJX
+backend can implement the same :class:`Backend` protocol later.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+
+class RawState(NamedTuple):
+    """State and derived fields of every simulation, full model arrays (float64).
+
+    All fields describe the state after the last ``step`` (or ``reset``), except
+    ``actuator_force``, which is the force of the last substep applied.
+    The CPU backend returns live read-only views unless asked for copies: they
+    change at the next ``step``/``reset``.
+    """
+
+    qpos: np.ndarray            # (nsim, nq)
+    qvel: np.ndarray            # (nsim, nv)
+    xpos: np.ndarray            # (nsim, nbody, 3) body frame origins, world
+    xquat: np.ndarray           # (nsim, nbody, 4) body orientations (w, x, y, z), world
+    xipos: np.ndarray           # (nsim, nbody, 3) body centres of mass, world
+    cvel: np.ndarray            # (nsim, nbody, 6) com-based velocity (angular, linear)
+    subtree_com: np.ndarray     # (nsim, nbody, 3)
+    sensordata: np.ndarray      # (nsim, nsensordata)
+    actuator_force: np.ndarray  # (nsim, nu)
+    time: np.ndarray            # (nsim,)
+
+
+@runtime_checkable
+class Backend(Protocol):
+    """What the environment needs from a physics backend."""
+
+    nsim: int
+    substeps: int
+
+    def reset(self, ids: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Set simulations ``ids`` to (qpos, qvel), clear their other state
+        (time, controls, warm start, applied forces) and compute derived fields."""
+        ...
+
+    def step(self, targets: np.ndarray, strength: np.ndarray) -> np.ndarray:
+        """Apply PD targets (nsim, ndof) radians and strengths (nsim, njoint) in
+        [0, 1], run ``substeps`` physics steps; return the (nsim,) bool mask of
+        simulations that diverged (the caller resets them)."""
+        ...
+
+    def raw(self) -> RawState:
+        ...
+
+
+from anima.physics.model import Layout, build  # noqa: E402
+
+__all__ = ["Backend", "Layout", "RawState", "build"]
