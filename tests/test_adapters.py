@@ -1,5 +1,6 @@
 import gymnasium as gym
 import numpy as np
+import pytest
 from gymnasium.utils.env_checker import check_env
 
 from anima import spec as spec_lib
@@ -12,6 +13,7 @@ termination: {max_seconds: 0.5}
 """
 
 
+@pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value")
 def test_single_env_passes_gymnasiums_checker():
     env = SingleEnv(spec_lib.loads(SPEC))
     check_env(env, skip_render_check=True)
