@@ -1,11 +1,11 @@
 """``anima bench``: physics and environment throughput, measured in one run.
 
-Figures are ratios taken on the same machine at the same moment (this machine
-is shared and noisy): raw physics (PD targets and strengths written, the
-batch stepped) against the whole environment (that plus info values,
-targets, rewards, terminations, observations and resets) at the same control
-rate. ``env_overhead`` = physics-only time / env time: 1.0 means the
-observation and reward code costs nothing.
+Figures are ratios taken in one run (this machine is shared and noisy): the
+whole environment under random actions (PD targets and strengths written, the
+batch stepped, then info values, targets, rewards, terminations, resets and
+observations), and within the same steps the time spent stepping the physics
+alone. ``env_overhead`` = physics-only time / env time at the same control
+rate: 1.0 means the observation and reward code costs nothing.
 """
 
 from __future__ import annotations
@@ -32,42 +32,49 @@ def _timed(fn, seconds: float, warmup: int = 3) -> tuple[int, float]:
 
 
 def measure(spec, nsim: int, seconds: float = 3.0, seed: int = 0) -> dict:
-    """Physics-only and env control steps of ``nsim`` characters, measured back to back."""
+    """Raw physics, then env control steps of ``nsim`` characters under random actions.
+
+    ``physics_steps_per_s`` is the raw batch alone (random PD targets, fallen
+    characters left lying). ``env_overhead`` compares, within the env's own
+    steps (the same states, contacts and resets), the time spent stepping the
+    backend with the whole step, so the ratio does not depend on what else the
+    machine is doing.
+    """
     from anima.env import Env
 
     env = Env(spec, nsim=nsim, seed=seed)
     rng = np.random.default_rng(seed)
-    env.reset()
-    lo, hi = env.static.dof_lo, env.static.dof_hi
-    pd = [lo + rng.uniform(0, 1, (nsim, len(lo))) * (hi - lo) for _ in range(8)]
-    strength = rng.uniform(0.5, 1.0, (nsim, env.spec.character_desc.n_joint))
+    lo, hi = env.layout.dof_range[:, 0], env.layout.dof_range[:, 1]
+    pd = [rng.uniform(lo, hi, (nsim, lo.size)) for _ in range(8)]
+    full = np.ones((nsim, len(env.layout.torque_limit)))
     actions = [rng.uniform(-1, 1, (nsim, env.action_dim)).astype(np.float32) for _ in range(8)]
-    k = {"p": 0, "e": 0}
+    env.reset()
+    k = [0]
 
-    def physics():
-        k["p"] += 1
-        diverged = env.backend.step(pd[k["p"] % 8], strength)
+    def physics_step():  # the raw batch alone: random PD targets, full strength
+        k[0] += 1
+        diverged = env.backend.step(pd[k[0] % 8], full)
         if diverged.any():
             env._reset_physics(np.flatnonzero(diverged))
 
-    def env_step():
-        k["e"] += 1
-        env.step(actions[k["e"] % 8])
+    n, elapsed = _timed(physics_step, seconds / 2)
+    raw_per_step = elapsed / n
+    env.reset()
 
-    # interleave the two so that both see the same machine load
-    phys_n = phys_t = env_n = env_t = 0.0
-    for _ in range(3):
-        env.reset()
-        n, t = _timed(physics, seconds / 3)
-        phys_n, phys_t = phys_n + n, phys_t + t
-        env.reset()
-        n, t = _timed(env_step, seconds / 3)
-        env_n, env_t = env_n + n, env_t + t
-    phys_per_step, env_per_step = phys_t / phys_n, env_t / env_n
+    def env_step():
+        k[0] += 1
+        env.step(actions[k[0] % 8])
+
+    for _ in range(5):  # compile and warm up
+        env_step()
+    env.physics_seconds = 0.0
+    n, elapsed = _timed(env_step, seconds, warmup=0)
+    phys_per_step, env_per_step = env.physics_seconds / n, elapsed / n
     return {
         "nsim": nsim,
         "substeps": env.substeps,
-        "physics_steps_per_s": nsim * env.substeps / phys_per_step,
+        "physics_steps_per_s": nsim * env.substeps / raw_per_step,
+        "physics_in_env_steps_per_s": nsim * env.substeps / phys_per_step,
         "physics_decisions_per_s": nsim / phys_per_step,
         "env_steps_per_s": nsim / env_per_step,
         "env_overhead": phys_per_step / env_per_step,
@@ -95,10 +102,10 @@ def run(nsims=(256, 1024), seconds: float = 3.0, spec_path: str | None = None) -
 
 def format_table(result: dict) -> str:
     lines = [f"anima bench — {result['spec']}, {result['cores']} cores",
-             f"{'nsim':>6} {'substeps':>8} {'physics steps/s':>16} {'env decisions/s':>16}"
-             f" {'physics-only decisions/s':>25} {'env_overhead':>13}"]
+             f"{'nsim':>6} {'substeps':>8} {'raw physics steps/s':>20} {'in-env physics':>15}"
+             f" {'env decisions/s':>16} {'env_overhead':>13}"]
     for r in result["by_nsim"]:
-        lines.append(f"{r['nsim']:>6} {r['substeps']:>8} {r['physics_steps_per_s']:>16,.0f}"
-                     f" {r['env_steps_per_s']:>16,.0f} {r['physics_decisions_per_s']:>25,.0f}"
+        lines.append(f"{r['nsim']:>6} {r['substeps']:>8} {r['physics_steps_per_s']:>20,.0f}"
+                     f" {r['physics_in_env_steps_per_s']:>15,.0f} {r['env_steps_per_s']:>16,.0f}"
                      f" {r['env_overhead']:>13.2f}")
     return "\n".join(lines)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import time
 from typing import NamedTuple
 
 import jax
@@ -259,6 +260,7 @@ class Env:
         self.channel_names = self.static.scalar_labels + tuple(
             f"{p}.{c}" for p in self.static.position_labels for c in "xyz")
         self.diverged_resets = 0
+        self.physics_seconds = 0.0  # time spent in backend.step, for the benchmarks
         self._rng = np.random.default_rng(seed)
         self._seed = seed
         self._noise = np.deg2rad(spec.physics.reset_noise_deg)
@@ -327,7 +329,9 @@ class Env:
         if self.state is None:
             raise RuntimeError("call reset() before step()")
         full, pd_target, strength = controls(self.static, np.asarray(action, np.float32))
+        start = time.perf_counter()
         diverged = self.backend.step(pd_target.astype(np.float64), strength.astype(np.float64))
+        self.physics_seconds += time.perf_counter() - start
         raw = self.backend.raw()
         self.state, out = self._evaluate(self.state, raw, full)
         terminated = np.asarray(out.terminated) & ~diverged

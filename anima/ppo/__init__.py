@@ -1,0 +1,1 @@
+"""PPO in JAX + flax + optax: networks, normalization, checkpoints, the learner."""
