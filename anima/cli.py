@@ -11,11 +11,9 @@ import json
 import sys
 from pathlib import Path
 
+from anima.errors import UsageError
+
 EXIT_USAGE = 2
-
-
-class UsageError(Exception):
-    """A user mistake: printed as one line, exit 2."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -108,6 +106,28 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _delegate(module: str):
+    """A command implemented in ``anima.<module>.cli(args) -> int`` (imported when run)."""
+    def run(args) -> int:
+        import importlib
+
+        return importlib.import_module(f"anima.{module}").cli(args)
+    return run
+
+
+def _assignment(text: str) -> tuple[str, float]:
+    label, sep, value = text.partition("=")
+    try:
+        if not sep or not label:
+            raise ValueError
+        number = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be LABEL=VALUE with a number (got {text!r})") from None
+    if number != number or number in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number (got {text!r})")
+    return label, number
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -148,6 +168,42 @@ def build_parser() -> argparse.ArgumentParser:
                    help="measuring time per figure")
     p.add_argument("--spec", default=None, help="spec to measure (default: presets/velocity-run.yaml)")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("train", help="train a spec with PPO into a run directory")
+    p.add_argument("spec")
+    p.add_argument("--run-dir", required=True)
+    p.add_argument("--steps", type=_positive_int, default=None)
+    p.add_argument("--envs", type=_positive_int, default=None)
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--resume", action="store_true")
+    p.set_defaults(func=_delegate("train"))
+
+    p = sub.add_parser("eval", help="evaluate a trained run (deterministic policy)")
+    p.add_argument("run_dir")
+    p.add_argument("--episodes", type=_positive_int, default=16)
+    p.add_argument("--seconds", type=_positive_float, default=10.0)
+    p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_delegate("evaluate"))
+
+    p = sub.add_parser("play", help="run a trained policy in real time")
+    p.add_argument("run_dir")
+    p.add_argument("--headless", action="store_true")
+    p.add_argument("--seconds", type=_positive_float, default=10.0)
+    p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
+    p.set_defaults(func=_delegate("play"))
+
+    p = sub.add_parser("export", help="export a trained policy")
+    p.add_argument("run_dir")
+    p.add_argument("--onnx", required=True, metavar="FILE")
+    p.set_defaults(func=_delegate("export"))
+
+    p = sub.add_parser("render", help="render a trained policy to a video")
+    p.add_argument("run_dir")
+    p.add_argument("--out", required=True, metavar="FILE.mp4")
+    p.add_argument("--seconds", type=_positive_float, default=10.0)
+    p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
+    p.set_defaults(func=_delegate("render"))
     return parser
 
 

@@ -18,12 +18,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from anima import spec as spec_lib
+from anima.errors import UsageError
 from anima.env import observation_size
 from anima.ppo import checkpoint, networks
 from anima.symmetry import layout as action_layout
 
 
-class RunError(ValueError):
+class RunError(UsageError):
     """A run directory that cannot be used: a user mistake, reported in one line."""
 
 
