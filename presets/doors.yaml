@@ -5,8 +5,8 @@ character: walker
 scene: {type: doors, walls: 3, spacing: 4.0, start: 3.0, door_width: 1.0}
 initial_pose: stand
 rewards:
-  - {label: CoMVelX, objective: maximize, tol_min: 0.0, tol_max: 1.9, priority: 0.4}
-  - {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 1.9, priority: 0.1}
+  - {label: CoMVelX, objective: maximize, tol_min: 0.0, tol_max: 2.0, priority: 0.4}
+  - {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 2.0, priority: 0.1}
 symmetry: {thighs: A, shins: A, feet: A, arms: A, forearms: A}
 termination: {max_seconds: 15.0}
 training: {preset: fast}

@@ -3,7 +3,7 @@
 # shoulders and elbows learn. The seed's boxes (Unity axes, Walker units) are
 # re-drawn as the same reach envelope of our 1.7 m character, in metres, world
 # frame (x forward, y left, z up): left hand on the left, right on the right.
-# Minimize each hand's speed 0..10 p 0.3 (seed) -> 0..3.8 m/s, p 0.2 here so
+# Minimize each hand's speed 0..10 p 0.3 (seed) -> 0..4.0 m/s, p 0.2 here so
 # that the priorities (two auto error terms at 0.3) sum to 1.
 character: walker
 scene: {type: flat}
@@ -18,8 +18,8 @@ realtime_positions:
     max: [0.6, 0.0, 1.8]
     generation: random_at_episode_start
 rewards:
-  - {label: LeftHandSpeed, objective: minimize, tol_min: 0.0, tol_max: 3.8, priority: 0.2}
-  - {label: RightHandSpeed, objective: minimize, tol_min: 0.0, tol_max: 3.8, priority: 0.2}
+  - {label: LeftHandSpeed, objective: minimize, tol_min: 0.0, tol_max: 4.0, priority: 0.2}
+  - {label: RightHandSpeed, objective: minimize, tol_min: 0.0, tol_max: 4.0, priority: 0.2}
 locks:
   pelvis: [rotation, translation]
   spine: [rotation, translation]

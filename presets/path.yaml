@@ -1,8 +1,8 @@
 # path — the seed's §5.3.2, Figures 43-45: the pelvis follows a target moved on
 # the ground (a click in the studio). Horizontal-only pelvis position, a new
 # relative offset every 2 s (seed ±1 unit -> ±1 m here: a stride-sized hop),
-# error term 0..3 p 0.1 (seed, scaled: 0..1.2 m; tol_min 0.1 so it can be met);
-# maximize HeadHeightRelFeet 0..3.5 p 0.3 (scaled 0..1.33 m); all pairs A.
+# error term 0..3 p 0.1 (seed, scaled: 0..1.2 m at 0.4 m per unit; tol_min 0.1 so it can be met);
+# maximize HeadHeightRelFeet 0..3.5 p 0.3 (scaled 0..1.4 m); all pairs A.
 character: walker
 scene: {type: flat}
 initial_pose: stand
@@ -15,6 +15,6 @@ realtime_positions:
     horizontal_only: true
     error_reward: {tol_min: 0.1, tol_max: 1.2, priority: 0.1}
 rewards:
-  - {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 1.33, priority: 0.3}
+  - {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 1.4, priority: 0.3}
 symmetry: {thighs: A, shins: A, feet: A, arms: A, forearms: A}
 training: {preset: fast}

@@ -1,6 +1,6 @@
 # squat — the seed's §5.2.4, Figures 37-40: pelvis height follows a slider.
-# Seed: PelvisHeight [1.0, 2.5] units -> 0.45..0.95 m (scaled to our pelvis,
-# which stands at 0.95 m); minimize AngVelSumMag 0..50 p 0.1 (rad/s, unscaled);
+# Seed: PelvisHeight [1.0, 2.5] units -> 0.4..1.0 m (0.4 m per unit: our pelvis
+# stands at 1.0 m); minimize AngVelSumMag 0..50 p 0.1 (rad/s, unscaled);
 # minimize CoMHorDistToFeet (seed tolerance not given: 0.05..0.3 m, p 0.2);
 # all pairs symmetric; head and chest rotation and the feet's translation locked.
 character: walker
@@ -8,8 +8,8 @@ scene: {type: flat}
 initial_pose: crouch
 realtime_info:
   - label: PelvisHeight
-    min: 0.45
-    max: 0.95
+    min: 0.4
+    max: 1.0
     generation: random_at_episode_start
 rewards:
   - {label: AngVelSumMag, objective: minimize, tol_min: 0.0, tol_max: 50.0, priority: 0.1}

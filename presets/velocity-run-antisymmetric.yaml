@@ -10,8 +10,8 @@ realtime_info:
     max: 3.0
     generation: sweep
     period_s: 10.0
-    error_reward: {tol_min: 0.05, tol_max: 1.9, priority: 0.4}
+    error_reward: {tol_min: 0.04, tol_max: 2.0, priority: 0.4}
 rewards:
-  - {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 1.9, priority: 0.1}
+  - {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 2.0, priority: 0.1}
 training: {preset: fast}
 symmetry: {thighs: A, shins: A, feet: A, arms: A, forearms: A}

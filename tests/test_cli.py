@@ -37,7 +37,7 @@ def test_check_json_follows_the_contract(capsys):
     assert out["obs_dim"] == 16 * 16 + 3 + 2
     terms = {r["label"]: r for r in out["rewards"]}
     assert terms["CoMVelX"] == {"name": "CoMVelXError", "label": "CoMVelX",
-                                "objective": "minimize", "tol_min": 0.05, "tol_max": 1.9,
+                                "objective": "minimize", "tol_min": 0.04, "tol_max": 2.0,
                                 "priority": 0.4, "auto": True}
     assert terms["HeadHeightRelFeet"]["auto"] is False
     assert out["symmetry"] == {p: "A" for p in ("thighs", "shins", "feet", "arms", "forearms")}

@@ -224,3 +224,24 @@ def test_reset_with_seed_is_deterministic():
     c = env.reset()  # without a seed the random streams carry on
     assert not np.array_equal(np.asarray(env.state.key), np.asarray(Env(spec, 3, 7).reset() * 0))
     assert c.shape == a.shape
+
+
+def test_the_initial_pose_is_applied_at_every_reset():
+    spec = load("""
+poses: {lean: {spine_flex: 12, left_forearm_flex: 90, right_upper_arm_abduct: -30}}
+initial_pose: lean
+physics: {reset_noise_deg: 0}
+rewards: [{label: HeadHeight, objective: maximize, tol_min: 0, tol_max: 2, priority: 1}]
+""")
+    env = Env(spec, nsim=2, seed=0)
+    names = spec.character_desc.dof_names
+    for _ in range(2):
+        env.reset()
+        q = np.rad2deg(env.backend.raw().qpos[:, env.layout.dof_qpos_adr])
+        expected = np.zeros(len(names))
+        for dof, deg in {"spine_flex": 12, "left_forearm_flex": 90,
+                         "right_upper_arm_abduct": -30}.items():
+            expected[names.index(dof)] = deg
+        np.testing.assert_allclose(q, np.tile(expected, (2, 1)), atol=1e-6)
+        for _ in range(5):  # move away, then reset again
+            env.step(np.random.default_rng(0).uniform(-1, 1, (2, env.action_dim)))

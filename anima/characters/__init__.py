@@ -47,7 +47,7 @@ class Character:
     name: str
     mjcf: Path
     root: str
-    bodies: tuple[str, ...]  # every body, root first, in MJCF order
+    bodies: tuple[str, ...]  # every body, root first (observation order; MuJoCo ids via Layout)
     joints: tuple[Joint, ...]  # actuated joints; their DoFs give the action order
     limb_pairs: dict[str, tuple[str, str]]  # pair name -> (left joint, right joint)
     ground_ok: frozenset[str]  # bodies allowed to touch the ground
