@@ -5,9 +5,20 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml requirements.lock | cksum | cut -d' ' -f1)
 export JAX_PLATFORMS ?= cpu
 
-.PHONY: install demo test bench lock clean
+# Debian packages for offscreen rendering (EGL, with OSMesa as the fallback)
+RENDER_DEBS := libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgbm1 libosmesa6
 
-install: $(STAMP)
+.PHONY: install debs demo test bench lock clean
+
+install: debs $(STAMP)
+
+debs:
+	@command -v dpkg-query >/dev/null || { echo "no dpkg: install $(RENDER_DEBS) yourself"; exit 0; }; \
+	missing=$$(for p in $(RENDER_DEBS); do dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "ok installed" || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:" $$missing; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
 
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -115,17 +116,21 @@ def _delegate(module: str):
     return run
 
 
-def _assignment(text: str) -> tuple[str, float]:
+def _assignment(text: str) -> tuple[str, float | tuple[float, float, float]]:
+    """LABEL=VALUE, or LABEL=X,Y,Z for a position."""
     label, sep, value = text.partition("=")
     try:
         if not sep or not label:
             raise ValueError
-        number = float(value)
+        numbers = tuple(float(v) for v in value.split(","))
+        if len(numbers) not in (1, 3):
+            raise ValueError
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be LABEL=VALUE with a number (got {text!r})") from None
-    if number != number or number in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"must be a finite number (got {text!r})")
-    return label, number
+        raise argparse.ArgumentTypeError(
+            f"must be LABEL=VALUE or LABEL=X,Y,Z with numbers (got {text!r})") from None
+    if not all(math.isfinite(n) for n in numbers):
+        raise argparse.ArgumentTypeError(f"must be finite numbers (got {text!r})")
+    return label, numbers[0] if len(numbers) == 1 else numbers
 
 
 def _positive_int(text: str) -> int:

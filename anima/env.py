@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 import time
 from typing import NamedTuple
 
@@ -32,7 +33,7 @@ import numpy as np
 from anima import info as info_lib
 from anima import observations, rewards, symmetry, targets
 from anima.info import Frame
-from anima.physics.cpu import CpuBackend
+from anima.physics.cpu import STAGE_VEL, CpuBackend
 from anima.physics.model import Layout, build
 
 
@@ -268,6 +269,8 @@ class Env:
         self._observe = jax.jit(functools.partial(observe, self.static))
         self._begin = jax.jit(functools.partial(begin_episodes, self.static))
         self.state: EnvState | None = None
+        c = self.static.targets.size
+        self._holds = (np.zeros(c, bool), np.zeros(c, np.float32))  # kept across resets
 
     # -- episodes -----------------------------------------------------------
 
@@ -296,13 +299,15 @@ class Env:
             t=jnp.zeros(self.nsim, jnp.int32),
             target=jnp.zeros((self.nsim, c)), phase=jnp.zeros((self.nsim, c)),
             action=jnp.zeros((self.nsim, na)), prev_action=jnp.zeros((self.nsim, na)),
-            hold=jnp.zeros(c, bool), held=jnp.zeros(c),
+            hold=jnp.asarray(self._holds[0]), held=jnp.asarray(self._holds[1]),
         )
         self.state, obs = self._begin(self.state, self.backend.raw(), jnp.ones(self.nsim, bool))
         return np.asarray(obs)
 
     def hold_targets(self, values: dict[str, float] | None) -> None:
-        """Hold real-time targets fixed (channel name -> value); None releases them all."""
+        """Hold real-time targets fixed (channel name -> value; a position label takes a
+        3-vector, ``Label.x`` one coordinate) from the next step and across resets;
+        None releases them all."""
         c = self.static.targets.size
         hold, held = np.zeros(c, bool), np.zeros(c, np.float32)
         for name, value in (values or {}).items():
@@ -310,9 +315,13 @@ class Env:
                 k = self.channel_names.index(f"{name}.x")
                 hold[k:k + 3], held[k:k + 3] = True, np.broadcast_to(value, 3)
                 continue
+            if name not in self.channel_names:
+                raise KeyError(f"{name!r} is not a real-time channel ({', '.join(self.channel_names)})")
             k = self.channel_names.index(name)
             hold[k], held[k] = True, value
-        self.state = self.state._replace(hold=jnp.asarray(hold), held=jnp.asarray(held))
+        self._holds = (hold, held)
+        if self.state is not None:
+            self.state = self.state._replace(hold=jnp.asarray(hold), held=jnp.asarray(held))
 
     # -- stepping -----------------------------------------------------------
 
@@ -354,6 +363,29 @@ class Env:
         }
         reward = np.where(diverged, 0.0, np.asarray(out.reward)).astype(np.float32)
         return obs, reward, terminated, truncated, info
+
+    # -- exact resume -------------------------------------------------------
+
+    def get_state(self) -> dict:
+        """Everything the next steps depend on, as numpy arrays (for a checkpoint)."""
+        rng = json.dumps(self._rng.bit_generator.state).encode()
+        return {"physics": np.array(self.backend.batch.state),
+                "env": {k: np.asarray(v) for k, v in self.state._asdict().items()},
+                "rng": np.frombuffer(rng, np.uint8).copy(),
+                "diverged_resets": self.diverged_resets, "seed": self._seed}
+
+    def set_state(self, d: dict) -> None:
+        """Continue from :meth:`get_state`'s output, as if never interrupted."""
+        b = self.backend.batch
+        b.state[...] = np.asarray(d["physics"]).reshape(b.state.shape)
+        b.forward(None, stage=STAGE_VEL)
+        self.backend._warn_seen = self.backend._warnings()
+        self.state = EnvState(**{k: jnp.asarray(np.asarray(d["env"][k]))
+                                 for k in EnvState._fields})
+        self._rng = np.random.default_rng()
+        self._rng.bit_generator.state = json.loads(np.asarray(d["rng"], np.uint8).tobytes())
+        self.diverged_resets = int(d["diverged_resets"])
+        self._seed = int(d["seed"])
 
     def close(self) -> None:
         self.backend = None

@@ -23,8 +23,10 @@ def run(env, policy: Callable[[np.ndarray], np.ndarray], seconds: float,
 
     Tracking errors count only after ``settle_s`` into each episode. Returns
     {"episodes", "mean_episode_seconds", "fall_rate", "tracking", "rewards",
-    "steps", "steps_per_s", "diverged_resets"}; episodes still running at the end
-    count towards the episode seconds but not as falls.
+    "steps", "steps_per_s", "diverged_resets", "tracking_samples"}; episodes still
+    running at the end count towards the episode seconds but not as falls.
+    ``tracking_samples`` counts the (simulation, step) samples the tracking errors
+    average; with none (every episode ended within ``settle_s``) they read 0.
     """
     obs = env.reset()
     n_steps = int(round(seconds / env.ctrl_dt))
@@ -67,4 +69,5 @@ def run(env, policy: Callable[[np.ndarray], np.ndarray], seconds: float,
         "steps": samples,
         "steps_per_s": samples / elapsed,
         "diverged_resets": env.diverged_resets,
+        "tracking_samples": err_n,
     }

@@ -1,0 +1,166 @@
+"""``anima eval``: a trained policy's metrics (DESIGN §6), and helpers that
+``play`` and ``render`` share: ``--set`` holds and a run's environment.
+
+The policy acts deterministically (``clip(mean, -1, 1)``) in ``--episodes``
+simulations stepped together, each for ``--seconds`` of simulated time from a
+fixed seed; an episode that ends early (a fall, the episode length) restarts at
+once and is counted. Tracking errors count after :data:`SETTLE_S` into each
+episode. ``--set LABEL=VALUE`` holds a real-time target fixed for the whole
+run (a position's coordinates one at a time: ``LeftHand.z=1.4``); tracking
+errors are then measured against the held value.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from typing import Iterable, Mapping
+
+import numpy as np
+
+from anima.errors import UsageError
+
+SETTLE_S = 1.0
+SEED = 0
+CONTRACT_KEYS = ("episodes", "mean_episode_seconds", "fall_rate", "tracking", "rewards")
+
+
+# -- --set ------------------------------------------------------------------
+
+def _ranges(spec) -> dict[str, tuple[float, float]]:
+    """Every settable name (scalar labels, position labels' coordinates) -> its trained range."""
+    out = {}
+    for item in spec.realtime_info:
+        if item.generation != "random_during_episode":  # min/max are relative offsets there
+            out[item.label] = (item.min, item.max)
+    for item in spec.realtime_positions:
+        for c, lo, hi in zip("xyz", item.min, item.max):
+            if item.generation != "random_during_episode":
+                out[f"{item.label}.{c}"] = (lo, hi)
+    return out
+
+
+def settable_names(spec) -> list[str]:
+    """What ``--set`` accepts: scalar labels, position labels (3 values), their coordinates."""
+    names = [i.label for i in spec.realtime_info]
+    for p in spec.realtime_positions:
+        names += [p.label] + [f"{p.label}.{c}" for c in "xyz"]
+    return names
+
+
+def parse_holds(spec, assignments: Iterable[tuple[str, object]] | None,
+                warn=None) -> dict[str, object]:
+    """``--set`` pairs (label, value) -> ``Env.hold_targets``'s {channel or label: value}.
+
+    A scalar label takes a number; a position label takes three numbers, or one
+    coordinate at a time as ``LABEL.x`` / ``.y`` / ``.z``. Anything else is a
+    one-line :class:`UsageError` naming the run's real-time labels. A value
+    outside the range the policy was trained on is allowed, with a warning.
+    """
+    scalars = [i.label for i in spec.realtime_info]
+    positions = [p.label for p in spec.realtime_positions]
+    labels = scalars + positions
+    known = (f"its real-time labels: {', '.join(labels)}" if labels
+             else "this run has no real-time items")
+    ranges = _ranges(spec)
+    warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
+    holds: dict[str, object] = {}
+    for label, value in assignments or ():
+        base, dot, coord = label.rpartition(".") if "." in label else (label, "", "")
+        if label in scalars:
+            if np.ndim(value) != 0:
+                raise UsageError(f"--set {label}: a scalar takes one number")
+            holds[label] = float(value)
+        elif label in positions:
+            vec = np.atleast_1d(np.asarray(value, float))
+            if vec.shape != (3,):
+                raise UsageError(f"--set {label}: a position takes x, y and z; set them one at a "
+                                 f"time as {label}.x=X {label}.y=Y {label}.z=Z")
+            for c, v in zip("xyz", vec):
+                holds[f"{label}.{c}"] = float(v)
+        elif dot and base in positions and coord in ("x", "y", "z"):
+            if np.ndim(value) != 0:
+                raise UsageError(f"--set {label}: a coordinate takes one number")
+            holds[label] = float(value)
+        else:
+            raise UsageError(f"--set {label}: not a real-time item of this run ({known})")
+    for name, value in holds.items():
+        lo, hi = ranges.get(name, (-np.inf, np.inf))
+        if not lo <= value <= hi:
+            warn(f"--set {name}={value:g} is outside the trained range {lo:g}..{hi:g}")
+    return holds
+
+
+def make_env(pol, nsim: int, holds: Mapping[str, float] | None = None, seed: int = SEED):
+    """The environment of a loaded policy's spec, holding ``holds`` at every reset."""
+    from anima.env import Env
+
+    env = Env(pol.spec, nsim=nsim, seed=seed)
+    env.hold_targets(dict(holds or {}))
+    return env
+
+
+# -- eval -------------------------------------------------------------------
+
+def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
+             holds: Mapping[str, float] | None = None, settle_s: float = SETTLE_S,
+             seed: int = SEED, progress=None) -> dict:
+    """DESIGN §6's eval metrics of ``pol`` (a :class:`anima.policy.Policy`), plus details.
+
+    ``episodes`` simulations run in parallel for ``seconds`` each; the result has
+    the contract keys and "simulations", "seconds", "settle_s", "seed", "held",
+    "step", "steps", "steps_per_s", "diverged_resets", "tracking_samples" (the
+    samples the tracking errors average: with none, every episode ended within
+    ``settle_s`` and the errors read 0).
+    """
+    from anima import rollout
+
+    env = make_env(pol, episodes, holds, seed)
+    try:
+        out = rollout.run(env, pol.act, seconds, settle_s=settle_s, progress=progress)
+    finally:
+        env.close()
+    out.update(simulations=episodes, seconds=seconds, settle_s=settle_s, seed=seed,
+               held=dict(holds or {}), step=pol.step)
+    return out
+
+
+def format_table(result: dict) -> str:
+    lines = [
+        f"policy step {result['step']:,}: {result['simulations']} simulations x "
+        f"{result['seconds']:g} s (seed {result['seed']})",
+        f"  episodes finished     {result['episodes']}",
+        f"  mean episode length   {result['mean_episode_seconds']:.2f} s",
+        f"  fall rate             {result['fall_rate']:.1%}",
+    ]
+    if result.get("diverged_resets"):
+        lines.append(f"  diverged resets       {result['diverged_resets']}")
+    if result["held"]:
+        held = ", ".join(f"{k}={v:g}" for k, v in result["held"].items())
+        lines.append(f"  held targets          {held}")
+    if result["tracking"]:
+        lines.append(f"tracking (mean absolute error after {result['settle_s']:g} s):")
+        width = max(len(k) for k in result["tracking"])
+        for label, row in result["tracking"].items():
+            mae = (f"{row['mae']:.4f}" if result["tracking_samples"] else
+                   f"n/a (every episode ended within {result['settle_s']:g} s)")
+            lines.append(f"  {label:<{width}}  {mae}")
+    if result["rewards"]:
+        width = max(len(k) for k in result["rewards"])
+        lines.append(f"rewards:  {'term':<{width}}  {'mean':>8}  satisfied")
+        for name, row in result["rewards"].items():
+            lines.append(f"          {name:<{width}}  {row['mean']:8.4f}  {row['satisfied']:8.1%}")
+    return "\n".join(lines)
+
+
+def cli(args) -> int:
+    from anima import policy as policy_lib
+
+    pol = policy_lib.load(args.run_dir)
+    holds = parse_holds(pol.spec, args.set)
+    result = evaluate(pol, episodes=args.episodes, seconds=args.seconds, holds=holds)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(format_table(result))
+    return 0
