@@ -1,0 +1,120 @@
+"""PPO's pure functions: GAE and the clipped loss (CleanRL's order, Brax's form).
+
+Every function here is pure jax.numpy: no state, no host work, jittable. The
+loss returns ``(loss, metrics)``; its hyperparameters are bound with
+``functools.partial`` by the learner.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from anima.ppo import networks
+
+LOG_2PI = jnp.log(2.0 * jnp.pi)
+
+
+class Batch(NamedTuple):
+    """Flattened transitions a minibatch is drawn from (leading axis N)."""
+
+    obs: jax.Array         # float32 [N, O] raw observations
+    action: jax.Array      # float32 [N, A] the sampled (unclipped) actions
+    logp: jax.Array        # float32 [N] their log-probability under the acting policy
+    value: jax.Array       # float32 [N] V(obs) under the acting parameters
+    advantage: jax.Array   # float32 [N] GAE advantages
+    target: jax.Array      # float32 [N] value targets (advantage + value)
+    mask: jax.Array        # float32 [N] 0 for transitions never to be trained on (diverged)
+
+
+def gaussian_logp(mean, log_std, action):
+    """log N(action; mean, exp(log_std)) summed over the action axis: [..., A] -> [...]."""
+    z = (action - mean) * jnp.exp(-log_std)
+    return jnp.sum(-0.5 * z * z - log_std - 0.5 * LOG_2PI, axis=-1)
+
+
+def gaussian_entropy(log_std):
+    """Entropy of the diagonal Gaussian, a scalar (log_std is state-independent)."""
+    return jnp.sum(log_std + 0.5 * (LOG_2PI + 1.0))
+
+
+def gae(reward, value, next_value, terminated, done, gamma: float, lam: float):
+    """Generalized advantage estimation, backwards in time. All arrays float32 [T, B].
+
+    reward[t]      r_t
+    value[t]       V(s_t)
+    next_value[t]  V(s_{t+1}) of the *same* episode: the next observation's value,
+                   or, at a time-limit truncation, the value of the episode's final
+                   observation (``info["final_obs"]``): explicit bootstrapping
+    terminated[t]  1 where s_{t+1} is terminal: its value is 0 by definition
+    done[t]        1 where the episode ended at t (terminated or truncated): the
+                   advantage recursion stops there
+
+        δ_t = r_t + γ (1 − terminated_t) V(s_{t+1}) − V(s_t)
+        A_t = δ_t + γ λ (1 − done_t) A_{t+1}
+
+    Returns (advantage, value target = advantage + value), both [T, B].
+    """
+    delta = reward + gamma * (1.0 - terminated) * next_value - value
+
+    def backwards(carry, x):
+        delta_t, done_t = x
+        adv = delta_t + gamma * lam * (1.0 - done_t) * carry
+        return adv, adv
+
+    _, advantage = jax.lax.scan(backwards, jnp.zeros_like(delta[0]), (delta, done), reverse=True)
+    return advantage, advantage + value
+
+
+def ppo_loss(params, norm: networks.Normalizer, batch: Batch, *, policy_apply, value_apply,
+             clip_epsilon: float, entropy_coef: float, value_coef: float = 0.5,
+             normalize_advantage: bool = True):
+    """The clipped surrogate, the clipped value loss and the entropy bonus: (loss, metrics).
+
+    Masked transitions (``batch.mask`` 0) carry no weight anywhere.
+    """
+    obs_n = networks.normalize(norm, batch.obs)
+    mean, log_std = policy_apply(params, obs_n)
+    value = value_apply(params, obs_n)
+    w = batch.mask
+    n = jnp.maximum(w.sum(), 1.0)
+    avg = lambda x: jnp.sum(x * w) / n  # noqa: E731
+
+    adv = batch.advantage
+    if normalize_advantage:
+        mu = avg(adv)
+        adv = (adv - mu) / (jnp.sqrt(avg((adv - mu) ** 2)) + 1e-8)
+
+    # policy: the clipped surrogate objective
+    log_ratio = gaussian_logp(mean, log_std, batch.action) - batch.logp
+    ratio = jnp.exp(log_ratio)
+    pg_loss1 = -adv * ratio
+    pg_loss2 = -adv * jnp.clip(ratio, 1.0 - clip_epsilon, 1.0 + clip_epsilon)
+    pg_loss = avg(jnp.maximum(pg_loss1, pg_loss2))
+
+    # value: squared error, clipped around the acting value as ML-Agents and CleanRL do
+    v_loss_unclipped = (value - batch.target) ** 2
+    v_clipped = batch.value + jnp.clip(value - batch.value, -clip_epsilon, clip_epsilon)
+    v_loss_clipped = (v_clipped - batch.target) ** 2
+    v_loss = 0.5 * avg(jnp.maximum(v_loss_unclipped, v_loss_clipped))
+
+    entropy = gaussian_entropy(log_std)
+    loss = pg_loss + value_coef * v_loss - entropy_coef * entropy
+    metrics = {
+        "policy_loss": pg_loss,
+        "value_loss": v_loss,
+        "entropy": entropy,
+        "approx_kl": avg((ratio - 1.0) - log_ratio),  # the unbiased k3 estimator
+        "clipfrac": avg((jnp.abs(ratio - 1.0) > clip_epsilon).astype(jnp.float32)),
+    }
+    return loss, metrics
+
+
+def explained_variance(pred, target, mask):
+    """1 − Var[target − pred] / Var[target] over the unmasked entries (NaN-free)."""
+    n = jnp.maximum(mask.sum(), 1.0)
+    var = lambda x: jnp.sum(mask * (x - jnp.sum(mask * x) / n) ** 2) / n  # noqa: E731
+    var_y = var(target)
+    return jnp.where(var_y > 0, 1.0 - var(target - pred) / jnp.maximum(var_y, 1e-12), 0.0)
