@@ -99,7 +99,8 @@ def cmd_check(args) -> int:
 def cmd_bench(args) -> int:
     from anima import bench
 
-    result = bench.run(nsims=tuple(args.nsim), seconds=args.seconds, spec_path=args.spec)
+    result = bench.run(nsims=tuple(args.nsim), seconds=args.seconds, spec_path=args.spec,
+                       presets=() if args.no_train else ("walker", "fast"))
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -172,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=_positive_float, default=3.0,
                    help="measuring time per figure")
     p.add_argument("--spec", default=None, help="spec to measure (default: presets/velocity-run.yaml)")
+    p.add_argument("--no-train", action="store_true", help="skip the training throughput")
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("train", help="train a spec with PPO into a run directory")

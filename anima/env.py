@@ -382,6 +382,7 @@ class Env:
         self.backend._warn_seen = self.backend._warnings()
         self.state = EnvState(**{k: jnp.asarray(np.asarray(d["env"][k]))
                                  for k in EnvState._fields})
+        self._holds = (np.asarray(self.state.hold), np.asarray(self.state.held))
         self._rng = np.random.default_rng()
         self._rng.bit_generator.state = json.loads(np.asarray(d["rng"], np.uint8).tobytes())
         self.diverged_resets = int(d["diverged_resets"])

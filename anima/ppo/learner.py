@@ -167,11 +167,8 @@ class Learner:
     def init(self, seed: int) -> TrainingState:
         key, k_init = jax.random.split(jax.random.PRNGKey(seed))
         params = self.init_params(k_init)
-        state = TrainingState(params, self.tx.init(params),
-                              networks.normalizer_init(self.obs_dim), key)
-        # no weak types (networks' log_std is one): the state after an update has none,
-        # and a changed type would compile the update and acting functions a second time
-        return jax.tree.map(lambda x: jnp.array(x, dtype=jnp.asarray(x).dtype), state)
+        return TrainingState(params, self.tx.init(params),
+                             networks.normalizer_init(self.obs_dim), key)
 
     # -- acting (one call per control step) --------------------------------
 

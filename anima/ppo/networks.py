@@ -46,7 +46,9 @@ class Normalizer(NamedTuple):
 
 
 def normalizer_init(obs_dim: int) -> Normalizer:
-    return Normalizer(jnp.zeros(obs_dim), jnp.ones(obs_dim), jnp.array(1e-4))
+    # explicit dtypes: no weak types, which would make jitted users compile twice
+    return Normalizer(jnp.zeros(obs_dim, jnp.float32), jnp.ones(obs_dim, jnp.float32),
+                      jnp.array(1e-4, jnp.float32))
 
 
 def normalizer_update(norm: Normalizer, batch) -> Normalizer:
@@ -72,7 +74,7 @@ def make(obs_dim: int, action_dim: int, hidden: Sequence[int]):
         kp, kv = jax.random.split(key)
         dummy = jnp.zeros((1, obs_dim))
         return {"policy": policy.init(kp, dummy), "value": value.init(kv, dummy),
-                "log_std": jnp.full(action_dim, -0.5)}
+                "log_std": jnp.full(action_dim, -0.5, jnp.float32)}
 
     def policy_apply(params, obs_n):
         """Normalized observations [..., O] -> (mean [..., A], log_std [A])."""
