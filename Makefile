@@ -27,11 +27,14 @@ $(STAMP): pyproject.toml requirements.lock
 	rm -f $(VENV)/.installed-*
 	touch $@
 
-# The main job on the bundled default: check the spec, then run the characters
-# (until training lands: a short rollout holding the initial pose, with metrics).
+# The main job on the bundled default: check the spec, train a short run with the
+# `fast` settings (about a minute on 2 cores) and evaluate it (until the studio lands).
+DEMO_RUN ?= runs/demo
 demo: install
 	$(BIN)/anima check presets/velocity-run.yaml
-	$(BIN)/python -m anima.demo presets/velocity-run.yaml
+	rm -rf $(DEMO_RUN)
+	$(BIN)/anima train presets/velocity-run.yaml --run-dir $(DEMO_RUN) --steps 300000
+	$(BIN)/anima eval $(DEMO_RUN) --episodes 16 --seconds 10
 
 test: install
 	$(BIN)/python -m pytest
