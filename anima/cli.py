@@ -211,6 +211,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=_positive_float, default=10.0)
     p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
     p.set_defaults(func=_delegate("render"))
+
+    p = sub.add_parser("studio", help="serve the web studio (the API and the page)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8765)
+    p.add_argument("--workspace", default="studio-workspace",
+                   help="folder of specs/, poses/ and runs/ (default ./studio-workspace)")
+    p.set_defaults(func=_delegate("studio"))
     return parser
 
 

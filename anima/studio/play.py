@@ -1,0 +1,340 @@
+"""Live play: one simulation of a trained policy per WebSocket, stepped at real time.
+
+Each client (browser tab) gets its own :class:`PlaySession`: its own
+environment (one simulation), targets and pause state, so two tabs on one run
+never disturb each other; the loaded policy is shared (:func:`policy_for`,
+cached per run directory and newest checkpoint). The session's methods are
+blocking (physics, the policy) and are called off the event loop
+(``asyncio.to_thread``); commands arrive from the socket validated
+(:func:`parse_message`) and are queued, then applied by the stepping thread
+before its next control step, so the environment is only touched from one
+thread at a time.
+
+Push: ``{"type": "push", "force": [fx, fy, fz]}`` in newtons is applied as an
+impulse ``force * PUSH_S`` to the whole character: the root freejoint's linear
+velocity changes by ``impulse / total_mass`` (the joints' relative velocities
+are unchanged, so every body gets the same velocity change), in one control
+step. It acts like a shove of ``force`` held for PUSH_S seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+import mujoco
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+
+MAX_MESSAGE = 64 * 1024  # bytes of one incoming message
+PUSH_S = 0.1             # the push's duration: impulse = force * PUSH_S
+MAX_FORCE = 5000.0       # N, per component
+MAX_VALUE = 1e6          # |target| accepted by "set"
+
+Finite = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_VALUE, le=MAX_VALUE)]
+Force = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_FORCE, le=MAX_FORCE)]
+
+
+class _Msg(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=False)
+
+
+class SetMsg(_Msg):
+    type: Literal["set"]
+    label: Annotated[str, Field(max_length=100)]
+    value: Union[Finite, Annotated[list[Finite], Field(min_length=2, max_length=3)]]
+
+
+class ReleaseMsg(_Msg):
+    type: Literal["release"]
+    label: Annotated[str, Field(max_length=100)] | None = None  # None: every target
+
+
+class PauseMsg(_Msg):
+    type: Literal["pause"]
+
+
+class ResumeMsg(_Msg):
+    type: Literal["resume"]
+
+
+class ResetMsg(_Msg):
+    type: Literal["reset"]
+
+
+class PushMsg(_Msg):
+    type: Literal["push"]
+    force: Annotated[list[Force], Field(min_length=3, max_length=3)]
+
+
+Message = Annotated[Union[SetMsg, ReleaseMsg, PauseMsg, ResumeMsg, ResetMsg, PushMsg],
+                    Field(discriminator="type")]
+_ADAPTER = TypeAdapter(Message)
+TYPES = ("set", "release", "pause", "resume", "reset", "push")
+
+
+class BadMessage(ValueError):
+    pass
+
+
+def parse_message(raw: str | bytes) -> BaseModel:
+    """One incoming message -> its model, or BadMessage with a one-line reason."""
+    size = len(raw.encode() if isinstance(raw, str) else raw)
+    if size > MAX_MESSAGE:
+        raise BadMessage(f"message too large: {size} bytes (at most {MAX_MESSAGE})")
+    try:
+        data = json.loads(raw)
+    except (ValueError, UnicodeDecodeError):
+        raise BadMessage("message is not valid JSON") from None
+    if not isinstance(data, dict):
+        raise BadMessage("message must be a JSON object with a \"type\"")
+    if data.get("type") not in TYPES:
+        raise BadMessage(f"type: must be one of {', '.join(TYPES)} (got {data.get('type')!r})")
+    try:
+        return _ADAPTER.validate_python(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(p) for p in err["loc"][1:]) or "message"  # drop the union tag
+        return_msg = f"{loc}: {err['msg']}"
+        raise BadMessage(return_msg) from None
+
+
+# -- policies, shared between sessions ---------------------------------------
+
+_POLICIES: dict[tuple[str, str], object] = {}
+_POLICY_LOCK = threading.Lock()
+
+
+def policy_for(run_dir: Path):
+    """The run's policy (newest checkpoint), loaded once per checkpoint."""
+    from anima import policy as policy_lib
+
+    ck = run_dir / "checkpoints"
+    newest = max((p.name for p in ck.iterdir()), default="") if ck.is_dir() else ""
+    key = (str(run_dir), newest)
+    with _POLICY_LOCK:
+        pol = _POLICIES.get(key)
+        if pol is None:
+            pol = policy_lib.load(run_dir)
+            for k in [k for k in _POLICIES if k[0] == key[0]]:
+                del _POLICIES[k]
+            _POLICIES[key] = pol
+        return pol
+
+
+# -- geoms ------------------------------------------------------------------
+
+_GEOM_TYPES = {int(v): k[len("mjGEOM_"):].lower() for k, v in mujoco.mjtGeom.__members__.items()}
+
+
+def geoms(model, data=None) -> list[dict]:
+    """Every geom of the model: type, size, body (name, or None for a static body drawn at
+    its world pose given here), local pos and quat (w, x, y, z) relative to the body, rgba."""
+    out = []
+    for g in range(model.ngeom):
+        b = int(model.geom_bodyid[g])
+        moving = b != 0 and int(model.body_weldid[b]) != 0 or b != 0 and model.body_mocapid[b] >= 0
+        entry = {
+            "name": model.geom(g).name or None,
+            "type": _GEOM_TYPES.get(int(model.geom_type[g]), str(int(model.geom_type[g]))),
+            "size": [float(x) for x in model.geom_size[g]],
+            "body": model.body(b).name if moving else None,
+            "pos": [float(x) for x in model.geom_pos[g]],
+            "quat": [float(x) for x in model.geom_quat[g]],
+            "rgba": [float(x) for x in model.geom_rgba[g]],
+        }
+        if not moving and data is not None:  # static: its world placement
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, data.geom_xmat[g])
+            entry["pos"] = [float(x) for x in data.geom_xpos[g]]
+            entry["quat"] = [float(x) for x in q]
+        if int(model.geom_type[g]) == mujoco.mjtGeom.mjGEOM_MESH:
+            entry["mesh"] = model.mesh(int(model.geom_dataid[g])).name
+        out.append(entry)
+    return out
+
+
+def model_description(env) -> dict:
+    """What a 3D page needs to draw the character and scene (the 'hello' message's body)."""
+    data = mujoco.MjData(env.model)
+    data.qpos[:] = env.layout.qpos0
+    mujoco.mj_forward(env.model, data)
+    return {"geoms": geoms(env.model, data), "bodies": list(env.spec.character_desc.bodies)}
+
+
+# -- one live simulation ----------------------------------------------------
+
+class PlaySession:
+    """One simulation of ``pol`` (a loaded Policy); blocking methods, one stepping thread."""
+
+    def __init__(self, pol):
+        from anima.env import Env
+
+        self.pol = pol
+        self.spec = pol.spec
+        self.env = Env(pol.spec, nsim=1, seed=0)
+        self.dt = self.env.ctrl_dt
+        self.scalars = [i.label for i in self.spec.realtime_info]
+        self.positions = {p.label: p for p in self.spec.realtime_positions}
+        self.holds: dict[str, float] = {}
+        self.paused = False
+        self.t = 0.0          # simulated seconds in the current episode
+        self.steps = 0        # control steps since the session started
+        self.episodes = 0
+        self.falls = 0
+        self._pending: list = []
+        self._lock = threading.Lock()
+        self._last_info = None
+        self._qvel = self.env.backend.batch.bind("qvel")
+        self.obs = self.env.reset()
+        self._ids = np.asarray(self.env.layout.body_ids)
+        self._names = list(self.spec.character_desc.bodies)
+
+    # -- commands (from the event loop) ---------------------------------------
+
+    def check(self, msg) -> None:
+        """Raise BadMessage for a well-formed message this run cannot take (an unknown label)."""
+        if isinstance(msg, SetMsg):
+            self._holds_of(msg)
+        elif isinstance(msg, ReleaseMsg) and msg.label is not None:
+            if msg.label not in self.scalars and msg.label not in self.positions and \
+                    msg.label not in self.env.channel_names:
+                raise BadMessage(f"label: not a real-time item of this run ({self._known()})")
+
+    def submit(self, msg) -> None:
+        self.check(msg)
+        with self._lock:
+            self._pending.append(msg)
+
+    def _known(self) -> str:
+        labels = self.scalars + list(self.positions)
+        return f"its real-time labels: {', '.join(labels)}" if labels else "it has no real-time items"
+
+    def _holds_of(self, msg: SetMsg) -> dict[str, float]:
+        label, value = msg.label, msg.value
+        vec = value if isinstance(value, list) else None
+        if label in self.scalars:
+            if vec is not None:
+                raise BadMessage(f"value: {label} is a scalar: give one number")
+            return {label: float(value)}
+        if label in self.positions:
+            item = self.positions[label]
+            if vec is None:
+                raise BadMessage(f"value: {label} is a position: give [x, y, z] "
+                                 f"(or [x, y] for a horizontal target), or set {label}.x")
+            if len(vec) == 2:
+                if not item.horizontal_only:
+                    raise BadMessage(f"value: {label} is not horizontal_only: give [x, y, z]")
+                return {f"{label}.x": vec[0], f"{label}.y": vec[1]}
+            return {f"{label}.{c}": float(v) for c, v in zip("xyz", vec)}
+        base, _, coord = label.rpartition(".")
+        if base in self.positions and coord in ("x", "y", "z"):
+            if vec is not None:
+                raise BadMessage(f"value: {label} is one coordinate: give one number")
+            return {label: float(value)}
+        raise BadMessage(f"label: {label!r} is not a real-time item of this run ({self._known()})")
+
+    # -- stepping (off the event loop) ----------------------------------------
+
+    def _apply(self, msg) -> None:
+        if isinstance(msg, SetMsg):
+            self.holds.update(self._holds_of(msg))
+            self.env.hold_targets(self.holds)
+        elif isinstance(msg, ReleaseMsg):
+            if msg.label is None:
+                self.holds.clear()
+            else:
+                self.holds = {k: v for k, v in self.holds.items()
+                              if k != msg.label and k.rpartition(".")[0] != msg.label}
+            self.env.hold_targets(self.holds)
+        elif isinstance(msg, PauseMsg):
+            self.paused = True
+        elif isinstance(msg, ResumeMsg):
+            self.paused = False
+        elif isinstance(msg, ResetMsg):
+            self.obs = self.env.reset()
+            self.t = 0.0
+            self._last_info = None
+        elif isinstance(msg, PushMsg):
+            lay = self.env.layout
+            dv = np.asarray(msg.force) * PUSH_S / lay.total_mass
+            a = lay.root_qvel_adr
+            self._qvel[0, a:a + 3] += dv
+
+    def advance(self) -> dict:
+        """Apply the queued commands, then one control step unless paused; the frame."""
+        with self._lock:
+            pending, self._pending = self._pending, []
+        for msg in pending:
+            self._apply(msg)
+        events = []
+        if not self.paused:
+            obs, _, terminated, truncated, info = self.env.step(self.pol.act(self.obs))
+            self.obs = obs
+            self.steps += 1
+            self.t += self.dt
+            self._last_info = info
+            if terminated[0] or truncated[0]:
+                self.episodes += 1
+                self.falls += int(terminated[0])
+                why = "fell" if terminated[0] else ("diverged" if info["diverged"][0] else "time limit")
+                events.append({"episode_end": why, "after_s": round(self.t, 3)})
+                self.t = 0.0
+        return self.frame(events)
+
+    def frame(self, events=()) -> dict:
+        raw = self.env.backend.raw()
+        pos = raw.xpos[0, self._ids]
+        quat = raw.xquat[0, self._ids]
+        bodies = {n: [round(float(v), 5) for v in (*pos[i], *quat[i])] for i, n in enumerate(self._names)}
+        info = self._last_info
+        chan = list(self.env.channel_names)
+        if info is not None:
+            tgt, val = info["targets"][0], info["values"][0]
+        else:  # after a reset, before a step: the state's targets, values unknown yet
+            tgt = np.asarray(self.env.state.target)[0]
+            val = np.full(len(chan), np.nan)
+        tgt = np.array(tgt, float)
+        for k, name in enumerate(chan):  # a held target shows at once, even while paused
+            if name in self.holds:
+                tgt[k] = self.holds[name]
+        targets, values = self._by_item(tgt), self._by_item(val)
+        return {"type": "frame", "t": round(self.t, 4), "step": self.steps, "paused": self.paused,
+                "bodies": bodies, "targets": targets, "values": values,
+                "held": sorted(self.holds), "episodes": self.episodes, "falls": self.falls,
+                "events": list(events)}
+
+    def _by_item(self, arr) -> dict:
+        out, k = {}, 0
+        for label in self.scalars:
+            out[label] = _num(arr[k])
+            k += 1
+        for label in self.positions:
+            out[label] = [_num(v) for v in arr[k:k + 3]]
+            k += 3
+        return out
+
+    def hello(self) -> dict:
+        """The first message: the model to draw and what can be steered."""
+        items = []
+        for i in self.spec.realtime_info:
+            items.append({"label": i.label, "kind": "scalar", "min": i.min, "max": i.max,
+                          "generation": i.generation})
+        for p in self.spec.realtime_positions:
+            items.append({"label": p.label, "kind": "position", "min": list(p.min), "max": list(p.max),
+                          "generation": p.generation, "horizontal_only": p.horizontal_only})
+        return {"type": "hello", "ctrl_dt": self.dt, "step": int(self.pol.step),
+                "items": items, "channels": list(self.env.channel_names),
+                "push": {"impulse_s": PUSH_S, "max_force": MAX_FORCE},
+                **model_description(self.env)}
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _num(v) -> float | None:
+    v = float(v)
+    return round(v, 5) if math.isfinite(v) else None
