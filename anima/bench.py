@@ -33,6 +33,28 @@ def _timed(fn, seconds: float, warmup: int = 3) -> tuple[int, float]:
             return n, elapsed
 
 
+def raw_physics_steps_per_s(backend, seconds: float = 2.0, seed: int = 0) -> float:
+    """Physics steps/s (simulations x substeps / wall time) of ``backend`` alone under
+    random PD targets at full strength; diverged simulations reset, fallen ones left lying."""
+    lay, nsim = backend.layout, backend.nsim
+    rng = np.random.default_rng(seed)
+    lo, hi = lay.dof_range[:, 0], lay.dof_range[:, 1]
+    pool = [rng.uniform(lo, hi, (nsim, lo.size)) for _ in range(8)]  # drawing not timed
+    full = np.ones((nsim, len(lay.torque_limit)))
+    k = [0]
+
+    def step():
+        k[0] += 1
+        diverged = backend.step(pool[k[0] % 8], full)
+        if diverged.any():
+            ids = np.flatnonzero(diverged)
+            backend.reset(ids, np.broadcast_to(lay.qpos0, (ids.size, lay.nq)),
+                          np.broadcast_to(lay.qvel0, (ids.size, lay.nv)))
+
+    n, elapsed = _timed(step, seconds)
+    return n * nsim * backend.substeps / elapsed
+
+
 def measure(spec, nsim: int, seconds: float = 3.0, seed: int = 0) -> dict:
     """Raw physics, then env control steps of ``nsim`` characters under random actions.
 
@@ -45,23 +67,11 @@ def measure(spec, nsim: int, seconds: float = 3.0, seed: int = 0) -> dict:
     from anima.env import Env
 
     env = Env(spec, nsim=nsim, seed=seed)
+    raw_rate = raw_physics_steps_per_s(env.backend, seconds / 2, seed)
     rng = np.random.default_rng(seed)
-    lo, hi = env.layout.dof_range[:, 0], env.layout.dof_range[:, 1]
-    pd = [rng.uniform(lo, hi, (nsim, lo.size)) for _ in range(8)]
-    full = np.ones((nsim, len(env.layout.torque_limit)))
     actions = [rng.uniform(-1, 1, (nsim, env.action_dim)).astype(np.float32) for _ in range(8)]
     env.reset()
     k = [0]
-
-    def physics_step():  # the raw batch alone: random PD targets, full strength
-        k[0] += 1
-        diverged = env.backend.step(pd[k[0] % 8], full)
-        if diverged.any():
-            env._reset_physics(np.flatnonzero(diverged))
-
-    n, elapsed = _timed(physics_step, seconds / 2)
-    raw_per_step = elapsed / n
-    env.reset()
 
     def env_step():
         k[0] += 1
@@ -75,7 +85,7 @@ def measure(spec, nsim: int, seconds: float = 3.0, seed: int = 0) -> dict:
     return {
         "nsim": nsim,
         "substeps": env.substeps,
-        "physics_steps_per_s": nsim * env.substeps / raw_per_step,
+        "physics_steps_per_s": raw_rate,
         "physics_in_env_steps_per_s": nsim * env.substeps / phys_per_step,
         "physics_decisions_per_s": nsim / phys_per_step,
         "env_steps_per_s": nsim / env_per_step,

@@ -339,7 +339,7 @@ class Env:
             raise RuntimeError("call reset() before step()")
         full, pd_target, strength = controls(self.static, np.asarray(action, np.float32))
         start = time.perf_counter()
-        diverged = self.backend.step(pd_target.astype(np.float64), strength.astype(np.float64))
+        diverged = self.backend.step(pd_target, strength)
         self.physics_seconds += time.perf_counter() - start
         raw = self.backend.raw()
         self.state, out = self._evaluate(self.state, raw, full)

@@ -40,14 +40,6 @@ def _ranges(spec) -> dict[str, tuple[float, float]]:
     return out
 
 
-def settable_names(spec) -> list[str]:
-    """What ``--set`` accepts: scalar labels, position labels (3 values), their coordinates."""
-    names = [i.label for i in spec.realtime_info]
-    for p in spec.realtime_positions:
-        names += [p.label] + [f"{p.label}.{c}" for c in "xyz"]
-    return names
-
-
 def parse_holds(spec, assignments: Iterable[tuple[str, object]] | None,
                 warn=None) -> dict[str, object]:
     """``--set`` pairs (label, value) -> ``Env.hold_targets``'s {channel or label: value}.
@@ -74,8 +66,8 @@ def parse_holds(spec, assignments: Iterable[tuple[str, object]] | None,
         elif label in positions:
             vec = np.atleast_1d(np.asarray(value, float))
             if vec.shape != (3,):
-                raise UsageError(f"--set {label}: a position takes x, y and z; set them one at a "
-                                 f"time as {label}.x=X {label}.y=Y {label}.z=Z")
+                raise UsageError(f"--set {label}: a position takes x, y and z: {label}=X,Y,Z, or "
+                                 f"one at a time as {label}.x=X {label}.y=Y {label}.z=Z")
             for c, v in zip("xyz", vec):
                 holds[f"{label}.{c}"] = float(v)
         elif dot and base in positions and coord in ("x", "y", "z"):

@@ -12,14 +12,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
 
 if __package__ in (None, ""):  # run as a script from a checkout
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from anima.bench import raw_physics_steps_per_s  # noqa: E402
 from anima.characters import WALKER  # noqa: E402
 from anima.physics.cpu import CpuBackend  # noqa: E402
 from anima.physics.model import build  # noqa: E402
@@ -32,32 +31,7 @@ def physics_steps_per_s(nsim: int, seconds: float = 2.0, *, substeps: int = 4, n
     Walkers under random PD targets, measured for about ``seconds``."""
     model, layout = build(character, scene=scene, locks=locks)
     be = CpuBackend(model, layout, nsim, substeps, nthread=nthread, persistent=persistent)
-    rng = np.random.default_rng(seed)
-    lo, hi = layout.dof_range[:, 0], layout.dof_range[:, 1]
-    strength = np.ones((nsim, len(layout.torque_limit)))
-    # a few precomputed target sets so that drawing does not dominate the timing
-    pool = [rng.uniform(lo, hi, size=(nsim, lo.size)) for _ in range(8)]
-    all_ids = np.arange(nsim)
-
-    def run(n: int) -> None:
-        for i in range(n):
-            bad = be.step(pool[i % len(pool)], strength)
-            if bad.any():  # as an environment would
-                ids = all_ids[bad]
-                be.reset(ids, np.broadcast_to(layout.qpos0, (ids.size, layout.nq)),
-                         np.broadcast_to(layout.qvel0, (ids.size, layout.nv)))
-
-    run(5)  # warm-up
-    calls, t0 = 0, time.perf_counter()
-    n = 4
-    while True:
-        run(n)
-        calls += n
-        elapsed = time.perf_counter() - t0
-        if elapsed >= seconds:
-            break
-        n = min(2 * n, 256)
-    return calls * nsim * substeps / elapsed
+    return raw_physics_steps_per_s(be, seconds, seed)
 
 
 _ARMS = {"left_upper_arm", "left_forearm", "left_hand", "right_upper_arm", "right_forearm", "right_hand"}
