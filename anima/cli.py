@@ -190,6 +190,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=_positive_int, default=16)
     p.add_argument("--seconds", type=_positive_float, default=10.0)
     p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
+    p.add_argument("--sweep", default=None, metavar="LABEL",
+                   help="hold each simulation at its own target, evenly over LABEL's trained "
+                        "range (a scalar, or one coordinate as Label.x); reports tracking per value")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_delegate("evaluate"))
 

@@ -46,8 +46,8 @@ class EnvState(NamedTuple):
     phase: jax.Array        # float32 [B, C] sweep phases
     action: jax.Array       # float32 [B, NA] the last full action applied
     prev_action: jax.Array  # float32 [B, NA] the one before it
-    hold: jax.Array         # bool [C] channels whose target is held (e.g. by a slider)
-    held: jax.Array         # float32 [C] the held values
+    hold: jax.Array         # bool [B, C] channels whose target is held (e.g. by a slider)
+    held: jax.Array         # float32 [B, C] the held values
 
 
 class StepOut(NamedTuple):
@@ -61,6 +61,7 @@ class StepOut(NamedTuple):
     errors: jax.Array        # float32 [B, I] |target - current| of each real-time item
     values: jax.Array        # float32 [B, C] current values of the real-time channels
     target: jax.Array        # float32 [B, C] their targets
+    recorded: jax.Array      # float32 [B, R] the labels Env(record=...) asked for
 
 
 @dataclasses.dataclass(frozen=True)
@@ -84,6 +85,7 @@ class Static:
     max_steps: int
     head_below: float | None
     forbidden: np.ndarray       # bool [NB] bodies whose ground contact ends an episode
+    record: tuple[str, ...] = ()  # extra registry labels measured each step (eval metrics)
 
 
 def observation_size(spec) -> int:
@@ -191,8 +193,11 @@ def evaluate(st: Static, state: EnvState, raw, full_action):
         fallen |= info_lib.REGISTRY["HeadHeightRelFeet"].fn(frame) < st.head_below
     fallen |= (frame.contact * st.forbidden).sum(-1) > 0
     truncated = (t >= st.max_steps) & ~fallen
+    rec = [jnp.reshape(info_lib.REGISTRY[n].fn(frame), (b, -1)) for n in st.record]
+    recorded = jnp.concatenate(rec, -1) if rec else jnp.zeros((b, 0))
     new = state._replace(key=key, t=t, target=target, action=full_action, prev_action=state.action)
-    return new, StepOut(terms.sum(-1), fallen, truncated, terms, r_norm, errors, chan, target)
+    return new, StepOut(terms.sum(-1), fallen, truncated, terms, r_norm, errors, chan, target,
+                        recorded)
 
 
 def observe(st: Static, state: EnvState, raw):
@@ -220,7 +225,14 @@ def begin_episodes(st: Static, state: EnvState, raw, starting):
 class Env:
     """``nsim`` simulations of ``spec`` on the CPU backend (mujoco.batch)."""
 
-    def __init__(self, spec, nsim: int = 64, seed: int = 0, nthread: int = 0):
+    def __init__(self, spec, nsim: int = 64, seed: int = 0, nthread: int = 0,
+                 record: tuple[str, ...] = ()):
+        """``record``: registry labels measured after every step into
+        ``info["recorded"]`` (columns :attr:`record_names`: a position label gives
+        three, ``Label.x`` / ``.y`` / ``.z``), for metrics beyond the rewards."""
+        unknown = [n for n in record if n not in info_lib.REGISTRY]
+        if unknown:
+            raise KeyError(f"unknown labels to record: {', '.join(unknown)}")
         self.spec = spec
         self.nsim = nsim
         char = spec.character_desc
@@ -252,7 +264,11 @@ class Env:
             head_below=spec.termination.head_below,
             forbidden=np.array([spec.termination.ground_contact and b not in allowed
                                 for b in char.bodies], np.float32),
+            record=tuple(record),
         )
+        self.record_names = tuple(
+            n2 for n in record for n2 in
+            ((f"{n}.{c}" for c in "xyz") if info_lib.REGISTRY[n].kind == "position" else (n,)))
         self.obs_dim = observation_size(spec)
         self.action_dim = self.static.actions.dim
         self.full_action_dim = self.static.actions.full_dim
@@ -270,7 +286,8 @@ class Env:
         self._begin = jax.jit(functools.partial(begin_episodes, self.static))
         self.state: EnvState | None = None
         c = self.static.targets.size
-        self._holds = (np.zeros(c, bool), np.zeros(c, np.float32))  # kept across resets
+        # [B, C] each, kept across resets
+        self._holds = (np.zeros((nsim, c), bool), np.zeros((nsim, c), np.float32))
 
     # -- episodes -----------------------------------------------------------
 
@@ -304,21 +321,28 @@ class Env:
         self.state, obs = self._begin(self.state, self.backend.raw(), jnp.ones(self.nsim, bool))
         return np.asarray(obs)
 
-    def hold_targets(self, values: dict[str, float] | None) -> None:
+    def hold_targets(self, values: dict[str, object] | None) -> None:
         """Hold real-time targets fixed (channel name -> value; a position label takes a
         3-vector, ``Label.x`` one coordinate) from the next step and across resets;
-        None releases them all."""
-        c = self.static.targets.size
-        hold, held = np.zeros(c, bool), np.zeros(c, np.float32)
+        None releases them all. A value may also be one per simulation (an array of
+        ``nsim`` numbers, or ``nsim`` 3-vectors for a position label): ``anima eval
+        --sweep`` holds each simulation at its own value."""
+        c, b = self.static.targets.size, self.nsim
+        hold, held = np.zeros((b, c), bool), np.zeros((b, c), np.float32)
         for name, value in (values or {}).items():
+            v = np.asarray(value, np.float32)
             if name in self.static.position_labels:
                 k = self.channel_names.index(f"{name}.x")
-                hold[k:k + 3], held[k:k + 3] = True, np.broadcast_to(value, 3)
+                if v.shape not in ((3,), (b, 3)):
+                    raise ValueError(f"{name}: a position takes 3 numbers or {b} x 3")
+                hold[:, k:k + 3], held[:, k:k + 3] = True, np.broadcast_to(v, (b, 3))
                 continue
             if name not in self.channel_names:
                 raise KeyError(f"{name!r} is not a real-time channel ({', '.join(self.channel_names)})")
+            if v.shape not in ((), (b,)):
+                raise ValueError(f"{name}: a channel takes one number or one per simulation ({b})")
             k = self.channel_names.index(name)
-            hold[k], held[k] = True, value
+            hold[:, k], held[:, k] = True, v
         self._holds = (hold, held)
         if self.state is not None:
             self.state = self.state._replace(hold=jnp.asarray(hold), held=jnp.asarray(held))
@@ -359,7 +383,7 @@ class Env:
             "diverged": diverged,
             "terms": np.asarray(out.terms), "r_norm": np.asarray(out.r_norm),
             "errors": np.asarray(out.errors), "values": np.asarray(out.values),
-            "targets": np.asarray(out.target),
+            "targets": np.asarray(out.target), "recorded": np.asarray(out.recorded),
         }
         reward = np.where(diverged, 0.0, np.asarray(out.reward)).astype(np.float32)
         return obs, reward, terminated, truncated, info

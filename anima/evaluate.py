@@ -83,11 +83,23 @@ def parse_holds(spec, assignments: Iterable[tuple[str, object]] | None,
     return holds
 
 
-def make_env(pol, nsim: int, holds: Mapping[str, float] | None = None, seed: int = SEED):
+def sweep_values(spec, name: str, n: int) -> np.ndarray:
+    """``n`` targets evenly over ``name``'s trained range (``--sweep``), ends included."""
+    ranges = _ranges(spec)
+    if name not in ranges:
+        known = ", ".join(ranges) or "none"
+        raise UsageError(f"--sweep {name}: not a real-time scalar or position coordinate with a "
+                         f"fixed range in this run (can sweep: {known})")
+    lo, hi = ranges[name]
+    return np.linspace(lo, hi, n) if n > 1 else np.array([(lo + hi) / 2])
+
+
+def make_env(pol, nsim: int, holds: Mapping[str, float] | None = None, seed: int = SEED,
+             record: tuple[str, ...] = ()):
     """The environment of a loaded policy's spec, holding ``holds`` at every reset."""
     from anima.env import Env
 
-    env = Env(pol.spec, nsim=nsim, seed=seed)
+    env = Env(pol.spec, nsim=nsim, seed=seed, record=record)
     env.hold_targets(dict(holds or {}))
     return env
 
@@ -96,24 +108,54 @@ def make_env(pol, nsim: int, holds: Mapping[str, float] | None = None, seed: int
 
 def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
              holds: Mapping[str, float] | None = None, settle_s: float = SETTLE_S,
-             seed: int = SEED, progress=None) -> dict:
+             seed: int = SEED, progress=None, sweep: str | None = None) -> dict:
     """DESIGN §6's eval metrics of ``pol`` (a :class:`anima.policy.Policy`), plus details.
 
     ``episodes`` simulations run in parallel for ``seconds`` each; the result has
     the contract keys and "simulations", "seconds", "settle_s", "seed", "held",
     "step", "steps", "steps_per_s", "diverged_resets", "tracking_samples" (the
     samples the tracking errors average: with none, every episode ended within
-    ``settle_s`` and the errors read 0).
-    """
-    from anima import rollout
+    ``settle_s`` and the errors read 0), and the episode metrics of
+    :mod:`anima.metrics`: "gait" always, "stairs" / "doors" in those scenes.
 
-    env = make_env(pol, episodes, holds, seed)
+    ``sweep`` (a scalar label or ``Label.x``) holds simulation i at the i-th of
+    ``episodes`` values spread evenly over the trained range; "sweep" then lists
+    per value its tracking MAE (of the swept item), falls and episodes, and the
+    worst and mean MAE over the values.
+    """
+    from anima import metrics, rollout
+
+    holds = dict(holds or {})
+    values = None
+    if sweep is not None:
+        values = sweep_values(pol.spec, sweep, episodes)
+        holds[sweep] = values
+    env = make_env(pol, episodes, holds, seed, record=metrics.gait_labels(pol.spec))
+    spec, dt = pol.spec, env.ctrl_dt
     try:
-        out = rollout.run(env, pol.act, seconds, settle_s=settle_s, progress=progress)
+        out = rollout.run(env, pol.act, seconds, settle_s=settle_s, progress=progress,
+                          episode_metrics=lambda tr, settle: metrics.episode_metrics(
+                              tr, spec, dt, settle))
     finally:
         env.close()
+    per = out.pop("per_simulation")
+    out.update(metrics.summarize(out.pop("episode_rows")))
+    if values is not None:
+        item = sweep.split(".")[0]
+        k = env.item_labels.index(item)
+        mae = per["tracking"][:, k]
+        out["sweep"] = {
+            "label": sweep, "values": [float(v) for v in values],
+            "mae": [float(m) for m in mae],
+            "falls": [int(f) for f in per["falls"]],
+            "episodes": [int(e) for e in per["episodes"]],
+            "worst_mae": float(mae.max()),
+            "mean_mae": float(mae.mean()),
+        }
+        holds[sweep] = "sweep"
     out.update(simulations=episodes, seconds=seconds, settle_s=settle_s, seed=seed,
-               held=dict(holds or {}), step=pol.step)
+               held={k: (v if isinstance(v, str) else float(v)) for k, v in holds.items()},
+               step=pol.step)
     return out
 
 
@@ -125,10 +167,29 @@ def format_table(result: dict) -> str:
         f"  mean episode length   {result['mean_episode_seconds']:.2f} s",
         f"  fall rate             {result['fall_rate']:.1%}",
     ]
+    gait = result.get("gait")
+    if gait:
+        corr = gait["contact_correlation"]
+        lead = gait["lead_consistency"]
+        lines.append(
+            "  foot contact L/R corr " + ("n/a" if corr is None else f"{corr:+.2f}")
+            + f" ({gait['gait_episodes']} episodes), lead consistency "
+            + ("n/a" if lead is None else f"{lead:.2f} ({gait['leading_foot'] or 'none'} leads, "
+                                          f"{gait['touchdown_pairs']} pairs)")
+            + f", flight {gait['flight_fraction']:.1%}")
+    if "stairs" in result:
+        s = result["stairs"]
+        lines.append(f"  steps climbed         mean {s['steps_climbed_mean']:.1f}, "
+                     f"best {s['steps_climbed_max']}")
+    if "doors" in result:
+        d = result["doors"]
+        lines.append(f"  openings passed       mean {d['openings_passed_mean']:.1f}, "
+                     f"best {d['openings_passed_max']}")
     if result.get("diverged_resets"):
         lines.append(f"  diverged resets       {result['diverged_resets']}")
     if result["held"]:
-        held = ", ".join(f"{k}={v:g}" for k, v in result["held"].items())
+        held = ", ".join(f"{k}={v}" if isinstance(v, str) else f"{k}={v:g}"
+                         for k, v in result["held"].items())
         lines.append(f"  held targets          {held}")
     if result["tracking"]:
         lines.append(f"tracking (mean absolute error after {result['settle_s']:g} s):")
@@ -142,6 +203,12 @@ def format_table(result: dict) -> str:
         lines.append(f"rewards:  {'term':<{width}}  {'mean':>8}  satisfied")
         for name, row in result["rewards"].items():
             lines.append(f"          {name:<{width}}  {row['mean']:8.4f}  {row['satisfied']:8.1%}")
+    if "sweep" in result:
+        sw = result["sweep"]
+        lines.append(f"sweep of {sw['label']} (MAE after {result['settle_s']:g} s, falls):")
+        for v, m, f in zip(sw["values"], sw["mae"], sw["falls"]):
+            lines.append(f"  {v:8.3f}  {m:.4f}  {f}")
+        lines.append(f"  worst {sw['worst_mae']:.4f}, mean {sw['mean_mae']:.4f}")
     return "\n".join(lines)
 
 
@@ -150,7 +217,10 @@ def cli(args) -> int:
 
     pol = policy_lib.load(args.run_dir)
     holds = parse_holds(pol.spec, args.set)
-    result = evaluate(pol, episodes=args.episodes, seconds=args.seconds, holds=holds)
+    sweep = getattr(args, "sweep", None)
+    if sweep is not None:
+        sweep_values(pol.spec, sweep, 1)  # a bad label is a usage error before any work
+    result = evaluate(pol, episodes=args.episodes, seconds=args.seconds, holds=holds, sweep=sweep)
     if args.json:
         print(json.dumps(result, indent=2))
     else:

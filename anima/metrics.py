@@ -1,0 +1,159 @@
+"""Episode metrics beyond the rewards: gait phase, stairs climbed, doors passed.
+
+They are computed by ``anima eval`` from traces of registry labels recorded at
+every control step (``Env(record=...)``), cut into episodes. Each function
+takes one episode's trace after the settling time and returns plain numbers;
+:func:`summarize` aggregates them over every episode of an evaluation.
+
+- **contact correlation**: Pearson correlation of the left and right foot's
+  ground contact (``LeftFootContact``, ``RightFootContact``, 0 or 1 per step) over
+  the episode. Alternating feet (a biped run) read near −1, both feet together
+  (a kangaroo hop) near +1. Episodes where a foot never changes state have no
+  correlation and are left out (``gait_episodes`` counts the rest).
+- **lead consistency**: each touchdown (contact 0 → 1) of the left foot is paired
+  with the right foot's nearest touchdown if it is less than half a stride (the
+  median interval of left touchdowns) and half a second away; the pair's leading
+  foot is the one that lands first (same step: no lead). Consistency is
+  ``|left-first − right-first| / pairs`` over all pairs: 1 when the same foot
+  always leads (a gallop), near 0 when the lead alternates or the feet land
+  together. ``leading_foot`` names the majority.
+- **flight fraction**: the share of steps with neither foot on the ground.
+- **steps climbed** (stairs): the highest step whose top the lower foot reached,
+  measured as the rise of the lower foot above its height at the episode's
+  start in units of the step height, rounded, from 0 to the number of steps.
+- **openings passed** (doors): walls whose far face the pelvis crossed while
+  inside the walls' extent along y (walls are solid: crossing them means going
+  through the opening).
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+GAIT_LABELS = ("LeftFootContact", "RightFootContact")
+PAIR_WINDOW_S = 0.5
+
+
+def gait_labels(spec) -> tuple[str, ...]:
+    """The registry labels :func:`episode_metrics` needs for ``spec``'s scene."""
+    names = list(GAIT_LABELS)
+    if spec.scene.type == "stairs":
+        names += ["LeftFoot", "RightFoot"]
+    if spec.scene.type == "doors":
+        names += ["Pelvis"]
+    return tuple(names)
+
+
+def contact_correlation(left: np.ndarray, right: np.ndarray) -> float:
+    """Pearson correlation of two 0/1 contact series; nan when either is constant."""
+    left, right = np.asarray(left, float), np.asarray(right, float)
+    if len(left) < 2 or left.std() == 0 or right.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(left, right)[0, 1])
+
+
+def touchdowns(contact: np.ndarray) -> np.ndarray:
+    """Step indices where a 0/1 contact series goes from 0 to 1."""
+    c = np.asarray(contact) > 0.5
+    return np.flatnonzero(~c[:-1] & c[1:]) + 1
+
+
+def lead_counts(left: np.ndarray, right: np.ndarray, window: int) -> tuple[int, int]:
+    """(left-first, right-first) over touchdown pairs less than half a stride apart
+    (the median interval of the left foot's touchdowns) and at most ``window`` steps."""
+    tl, tr = touchdowns(left), touchdowns(right)
+    left_first = right_first = 0
+    if len(tl) == 0 or len(tr) == 0:
+        return 0, 0
+    half = np.median(np.diff(tl)) / 2 if len(tl) > 1 else window
+    for t in tl:
+        k = int(np.argmin(np.abs(tr - t)))
+        lag = int(tr[k] - t)
+        if lag == 0 or abs(lag) > window or abs(lag) >= half:
+            continue
+        if lag > 0:
+            left_first += 1
+        else:
+            right_first += 1
+    return left_first, right_first
+
+
+def steps_climbed(foot_z: np.ndarray, step_height: float, steps: int) -> int:
+    """Highest step level reached by the lower foot; foot_z is [T, 2] (left, right)."""
+    low = np.min(np.asarray(foot_z, float), axis=1)
+    rise = low - low[0]
+    level = np.rint(rise.max() / step_height) if len(rise) else 0
+    return int(np.clip(level, 0, steps))
+
+
+def openings_passed(pelvis: np.ndarray, wall_x, thickness: float, wall_y) -> int:
+    """Walls whose far face the pelvis ([T, 3]) crossed inside the walls' y extent."""
+    p = np.asarray(pelvis, float)
+    if len(p) == 0:
+        return 0
+    passed = 0
+    lo, hi = wall_y
+    for wx in wall_x:
+        far = wx + thickness / 2
+        beyond = np.flatnonzero(p[:, 0] > far)
+        if len(beyond) and p[0, 0] <= far and lo <= p[beyond[0], 1] <= hi:
+            passed += 1
+    return passed
+
+
+def episode_metrics(trace: Mapping[str, np.ndarray], spec, ctrl_dt: float,
+                    settle_steps: int = 0) -> dict:
+    """Raw counts of one episode; ``trace`` maps record names to [T] series from the
+    episode's first step; the gait counts skip the first ``settle_steps``."""
+    left = np.asarray(trace["LeftFootContact"])[settle_steps:]
+    right = np.asarray(trace["RightFootContact"])[settle_steps:]
+    lf, rf = lead_counts(left, right, max(1, int(round(PAIR_WINDOW_S / ctrl_dt))))
+    out = {
+        "correlation": contact_correlation(left, right),
+        "left_first": lf, "right_first": rf,
+        "flight_steps": int(np.sum((np.asarray(left) < 0.5) & (np.asarray(right) < 0.5))),
+        "steps": len(left),
+    }
+    if spec.scene.type == "stairs":
+        from anima.scenes import scene_features
+
+        opts = scene_features("stairs", spec.scene.options)["options"]
+        feet = np.stack([trace["LeftFoot.z"], trace["RightFoot.z"]], 1)
+        out["steps_climbed"] = steps_climbed(feet, opts["step_height"], opts["steps"])
+    if spec.scene.type == "doors":
+        from anima.scenes import scene_features
+
+        f = scene_features("doors", spec.scene.options)
+        pelvis = np.stack([trace["Pelvis.x"], trace["Pelvis.y"], trace["Pelvis.z"]], 1)
+        out["openings_passed"] = openings_passed(pelvis, f["wall_x"], f["thickness"], f["wall_y"])
+    return out
+
+
+def summarize(episodes: list[dict]) -> dict:
+    """Aggregate :func:`episode_metrics` rows into eval's ``gait`` / ``stairs`` / ``doors``."""
+    out: dict = {}
+    if not episodes:
+        return out
+    corr = [e["correlation"] for e in episodes if np.isfinite(e["correlation"])]
+    lf = sum(e["left_first"] for e in episodes)
+    rf = sum(e["right_first"] for e in episodes)
+    steps = sum(e["steps"] for e in episodes)
+    out["gait"] = {
+        "contact_correlation": float(np.mean(corr)) if corr else None,
+        "gait_episodes": len(corr),
+        "lead_consistency": abs(lf - rf) / (lf + rf) if lf + rf else None,
+        "leading_foot": None if lf == rf else ("left" if lf > rf else "right"),
+        "touchdown_pairs": lf + rf,
+        "flight_fraction": sum(e["flight_steps"] for e in episodes) / steps if steps else 0.0,
+    }
+    if "steps_climbed" in episodes[0]:
+        climbed = [e["steps_climbed"] for e in episodes]
+        out["stairs"] = {"steps_climbed_mean": float(np.mean(climbed)),
+                         "steps_climbed_max": int(max(climbed))}
+    if "openings_passed" in episodes[0]:
+        passed = [e["openings_passed"] for e in episodes]
+        out["doors"] = {"openings_passed_mean": float(np.mean(passed)),
+                        "openings_passed_max": int(max(passed))}
+    return out

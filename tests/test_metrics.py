@@ -1,0 +1,119 @@
+"""Eval's episode metrics (anima.metrics): gait phase, stairs, doors; --sweep; recorded labels."""
+
+import json
+
+import numpy as np
+import pytest
+
+from anima import evaluate, metrics
+from anima import policy as policy_lib
+from anima import spec as spec_lib
+from anima.cli import main
+from anima.env import Env
+
+from _runs import make_run
+
+
+def square(n, period, shift=0, duty=0.5):
+    """0/1 contact series: on for duty x period steps of every period, shifted."""
+    t = (np.arange(n) + shift) % period
+    return (t < duty * period).astype(float)
+
+
+def test_alternating_feet_correlate_negatively_and_hopping_positively():
+    left = square(400, 20)
+    assert metrics.contact_correlation(left, square(400, 20, shift=10)) == pytest.approx(-1.0)
+    assert metrics.contact_correlation(left, left) == pytest.approx(1.0)
+    assert np.isnan(metrics.contact_correlation(left, np.ones(400)))  # a foot never lifts
+
+
+def test_lead_consistency_sees_which_foot_lands_first():
+    left = square(400, 20)
+    right = square(400, 20, shift=-3)  # right lands 3 steps after left, every stride
+    lf, rf = metrics.lead_counts(left, right, window=20)
+    assert lf > 15 and rf == 0
+    lf, rf = metrics.lead_counts(right, left, window=20)
+    assert rf > 15 and lf == 0
+    lf, rf = metrics.lead_counts(left, left, window=20)  # together: no lead
+    assert lf == rf == 0
+
+
+def test_summary_of_a_gallop_and_of_a_biped_run():
+    gallop = [{"correlation": 0.3, "left_first": 20, "right_first": 0, "flight_steps": 10,
+               "steps": 100}]
+    s = metrics.summarize(gallop)["gait"]
+    assert s["lead_consistency"] == 1.0 and s["leading_foot"] == "left"
+    assert s["flight_fraction"] == pytest.approx(0.1)
+    biped = [{"correlation": -0.9, "left_first": 10, "right_first": 10, "flight_steps": 0,
+              "steps": 100}]
+    s = metrics.summarize(biped)["gait"]
+    assert s["contact_correlation"] == -0.9 and s["lead_consistency"] == 0.0
+    assert s["leading_foot"] is None
+
+
+def test_steps_climbed_counts_the_lower_foots_rise():
+    h = 0.1
+    left = np.array([0.08, 0.3, 0.18, 0.28, 0.38, 0.38])
+    right = np.array([0.08, 0.08, 0.25, 0.38, 0.30, 0.48])
+    # lower foot: 0.08 0.08 0.18 0.28 0.30 0.38 -> rise 0.30 -> 3 steps
+    assert metrics.steps_climbed(np.stack([left, right], 1), h, 10) == 3
+    assert metrics.steps_climbed(np.stack([left, right], 1) * 10, h, 10) == 10  # clipped
+
+
+def test_openings_passed_counts_walls_crossed_inside_their_extent():
+    x = np.linspace(0, 9, 50)
+    inside = np.stack([x, np.zeros_like(x), np.ones_like(x)], 1)
+    assert metrics.openings_passed(inside, (3.0, 7.0, 11.0), 0.2, (-3, 3)) == 2
+    around = inside.copy()
+    around[:, 1] = 4.0  # beyond the walls' y extent: walked round them
+    assert metrics.openings_passed(around, (3.0, 7.0), 0.2, (-3, 3)) == 0
+
+
+def test_env_records_registry_labels_each_step():
+    spec = spec_lib.load("presets/velocity-run.yaml")
+    env = Env(spec, nsim=3, seed=0, record=("LeftFootContact", "Pelvis"))
+    assert env.record_names == ("LeftFootContact", "Pelvis.x", "Pelvis.y", "Pelvis.z")
+    env.reset()
+    _, _, _, _, info = env.step(np.zeros((3, env.action_dim), np.float32))
+    rec = info["recorded"]
+    assert rec.shape == (3, 4)
+    assert set(np.unique(rec[:, 0])) <= {0.0, 1.0}
+    assert 0.7 < rec[0, 3] < 1.2  # the pelvis stands at about 1 m
+    with pytest.raises(KeyError, match="NoSuchLabel"):
+        Env(spec, nsim=1, record=("NoSuchLabel",))
+
+
+def test_per_simulation_holds_give_each_simulation_its_target():
+    spec = spec_lib.load("presets/velocity-run.yaml")
+    env = Env(spec, nsim=4, seed=0)
+    env.hold_targets({"CoMVelX": np.array([0.0, 1.0, 2.0, 3.0])})
+    env.reset()
+    _, _, _, _, info = env.step(np.zeros((4, env.action_dim), np.float32))
+    np.testing.assert_allclose(info["targets"][:, 0], [0.0, 1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="one per simulation"):
+        env.hold_targets({"CoMVelX": np.zeros(3)})
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    return make_run(tmp_path_factory.mktemp("run"))
+
+
+def test_eval_sweep_spreads_the_targets_and_reports_each(run_dir, capsys):
+    assert main(["eval", str(run_dir), "--episodes", "3", "--seconds", "1.5",
+                 "--sweep", "CoMVelX", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    pol = policy_lib.load(run_dir)
+    lo, hi = next((i.min, i.max) for i in pol.spec.realtime_info if i.label == "CoMVelX")
+    sw = out["sweep"]
+    assert sw["label"] == "CoMVelX" and sw["values"] == pytest.approx([lo, (lo + hi) / 2, hi])
+    assert len(sw["mae"]) == 3 and sw["worst_mae"] == max(sw["mae"])
+    assert out["held"]["CoMVelX"] == "sweep"
+    assert {"contact_correlation", "lead_consistency", "flight_fraction"} <= set(out["gait"])
+
+
+def test_eval_sweep_of_an_unknown_label_is_a_one_line_error(run_dir, capsys):
+    assert main(["eval", str(run_dir), "--sweep", "PelvisHeight"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --sweep PelvisHeight") and err.count("\n") == 1
+    assert "can sweep: CoMVelX" in err
