@@ -18,6 +18,9 @@ takes one episode's trace after the settling time and returns plain numbers;
   always leads (a gallop), near 0 when the lead alternates or the feet land
   together. ``leading_foot`` names the majority.
 - **flight fraction**: the share of steps with neither foot on the ground.
+- **means**: the mean of each of :data:`MEAN_LABELS` over the settled steps (arm
+  angular speed for the antisymmetry claim, whole-body angular speed, forward
+  speed, torso uprightness).
 - **steps climbed** (stairs): the highest step whose top the lower foot reached,
   measured as the rise of the lower foot above its height at the episode's
   start in units of the step height, rounded, from 0 to the number of steps.
@@ -33,12 +36,15 @@ from typing import Mapping
 import numpy as np
 
 GAIT_LABELS = ("LeftFootContact", "RightFootContact")
+# scalars whose mean over the settled steps eval reports under "means" (the seed's
+# claims: antisymmetry calms the arms, locks steady the run)
+MEAN_LABELS = ("ArmAngVelSumMag", "AngVelSumMag", "CoMVelX", "TorsoUpright")
 PAIR_WINDOW_S = 0.5
 
 
 def gait_labels(spec) -> tuple[str, ...]:
     """The registry labels :func:`episode_metrics` needs for ``spec``'s scene."""
-    names = list(GAIT_LABELS)
+    names = list(GAIT_LABELS) + list(MEAN_LABELS)
     if spec.scene.type == "stairs":
         names += ["LeftFoot", "RightFoot"]
     if spec.scene.type == "doors":
@@ -115,6 +121,8 @@ def episode_metrics(trace: Mapping[str, np.ndarray], spec, ctrl_dt: float,
         "left_first": lf, "right_first": rf,
         "flight_steps": int(np.sum((np.asarray(left) < 0.5) & (np.asarray(right) < 0.5))),
         "steps": len(left),
+        "sums": {n: float(np.sum(np.asarray(trace[n])[settle_steps:])) for n in MEAN_LABELS
+                 if n in trace},
     }
     if spec.scene.type == "stairs":
         from anima.scenes import scene_features
@@ -148,6 +156,9 @@ def summarize(episodes: list[dict]) -> dict:
         "touchdown_pairs": lf + rf,
         "flight_fraction": sum(e["flight_steps"] for e in episodes) / steps if steps else 0.0,
     }
+    names = episodes[0].get("sums", {})
+    out["means"] = {n: (sum(e["sums"][n] for e in episodes) / steps if steps else None)
+                    for n in names}
     if "steps_climbed" in episodes[0]:
         climbed = [e["steps_climbed"] for e in episodes]
         out["stairs"] = {"steps_climbed_mean": float(np.mean(climbed)),

@@ -4,16 +4,20 @@
     python benchmarks/results.py eval  NAME [NAME ...] [--runs DIR] [--out docs/results]
     python benchmarks/results.py plot  NAME [NAME ...] [--runs DIR] [--out docs/results]
     python benchmarks/results.py ship  NAME [NAME ...] [--runs DIR]
+    python benchmarks/results.py compare NAME [NAME ...] --seeds 3 --steps N [--runs DIR]
 
 ``train`` runs ``anima train presets/NAME.yaml --run-dir RUNS/NAME`` (resuming
 when the run directory has a checkpoint) and appends the wall time, steps and
 cores to RUNS/NAME/wall.jsonl. ``eval`` runs ``anima eval`` with the preset's
-measurement (a sweep of the steered scalar for the velocity and squat presets,
-see :data:`SWEEPS`) over 16 ten-second episodes and writes OUT/NAME.json.
+measurement (a sweep of the steered scalar where the preset has one,
+see :func:`sweep_label`) over 16 ten-second episodes and writes OUT/NAME.json.
 ``plot`` draws OUT/NAME.png from metrics.jsonl (reward, episode length, each
 tracking error, each reward term's satisfied fraction). ``ship`` copies the run's
 newest checkpoint, spec and metrics into ``presets/NAME/`` (a run directory
-``anima play`` and the studio open without training).
+``anima play`` and the studio open without training). ``compare`` trains each
+preset with seeds 0..K-1 for the same steps (RUNS/compare/NAME-sK, resumed when
+interrupted), evaluates each like ``eval`` and writes OUT/compare-NAME1-NAME2.json
+with every run's numbers and the per-preset mean and spread.
 """
 
 from __future__ import annotations
@@ -30,15 +34,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 ANIMA = [sys.executable, "-m", "anima.cli"]
 
-# preset -> the scalar (or coordinate) `anima eval --sweep` spreads over its range
-SWEEPS = {
-    "reference-run": None,
-    "velocity-run": "CoMVelX",
-    "velocity-run-antisymmetric": "CoMVelX",
-    "biped": "CoMVelX", "kangaroo": "CoMVelX", "gallop": "CoMVelX",
-    "biped-balanced": "CoMVelX", "kangaroo-balanced": "CoMVelX", "gallop-balanced": "CoMVelX",
-    "squat": "PelvisHeight",
-}
+def sweep_label(name: str) -> str | None:
+    """The preset's first steered scalar with a fixed range (``eval --sweep``), if any."""
+    from anima import spec as spec_lib
+
+    spec = spec_lib.load(ROOT / "presets" / f"{name}.yaml")
+    for item in spec.realtime_info:
+        if item.generation != "random_during_episode":
+            return item.label
+    return None
 
 
 def _run_dir(args, name: str) -> Path:
@@ -48,16 +52,8 @@ def _run_dir(args, name: str) -> Path:
 def cmd_train(args) -> int:
     for name in args.names:
         run = _run_dir(args, name)
-        cmd = ANIMA + ["train", str(ROOT / "presets" / f"{name}.yaml"), "--run-dir", str(run)]
-        if args.steps:
-            cmd += ["--steps", str(args.steps)]
-        if args.seed is not None:
-            cmd += ["--seed", str(args.seed)]
-        if (run / "checkpoints").is_dir() and any((run / "checkpoints").iterdir()):
-            cmd.append("--resume")
-        print("+", " ".join(cmd), flush=True)
         start = time.time()
-        rc = subprocess.call(cmd)
+        rc = _train_one(name, run, args.steps, args.seed)
         run.mkdir(parents=True, exist_ok=True)
         with open(run / "wall.jsonl", "a") as f:
             f.write(json.dumps({"started": start, "wall_s": time.time() - start, "rc": rc,
@@ -71,16 +67,9 @@ def cmd_eval(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for name in args.names:
-        cmd = ANIMA + ["eval", str(_run_dir(args, name)), "--episodes", str(args.episodes),
-                       "--seconds", "10", "--json"]
-        if SWEEPS.get(name):
-            cmd += ["--sweep", SWEEPS[name]]
-        print("+", " ".join(cmd), flush=True)
-        res = subprocess.run(cmd, capture_output=True, text=True)
-        if res.returncode != 0:
-            print(res.stderr, file=sys.stderr)
-            return res.returncode
-        result = json.loads(res.stdout)
+        result = _eval_one(name, _run_dir(args, name), args.episodes)
+        if result is None:
+            return 1
         walls = _run_dir(args, name) / "wall.jsonl"
         if walls.exists():
             rows = [json.loads(line) for line in walls.read_text().splitlines() if line.strip()]
@@ -161,11 +150,82 @@ def cmd_ship(args) -> int:
     return 0
 
 
+def _headline(result: dict) -> dict:
+    """The numbers a head-to-head compares, from one eval result."""
+    row = {"fall_rate": result["fall_rate"], "episode_s": result["mean_episode_seconds"]}
+    row.update({f"mae/{k}": v["mae"] for k, v in result["tracking"].items()})
+    if "sweep" in result:
+        row["sweep_worst_mae"] = result["sweep"]["worst_mae"]
+    for k, v in (result.get("means") or {}).items():
+        row[f"mean/{k}"] = v
+    gait = result.get("gait") or {}
+    for k in ("contact_correlation", "lead_consistency"):
+        row[k] = gait.get(k)
+    return row
+
+
+def cmd_compare(args) -> int:
+    import numpy as np
+
+    runs = Path(args.runs) / "compare"
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    table: dict = {"steps": args.steps, "seeds": args.seeds, "presets": {}}
+    for name in args.names:
+        rows = []
+        for seed in range(args.seeds):
+            run = runs / f"{name}-s{seed}"
+            if not (run / "done").exists():
+                if _train_one(name, run, args.steps, seed) != 0:
+                    return 1
+                (run / "done").write_text("ok\n")
+            res = _eval_one(name, run, args.episodes)
+            if res is None:
+                return 1
+            rows.append(_headline(res))
+        keys = sorted({k for r in rows for k in r})
+        summary = {}
+        for k in keys:
+            vals = [r[k] for r in rows if r.get(k) is not None]
+            if vals:
+                summary[k] = {"mean": float(np.mean(vals)), "std": float(np.std(vals)),
+                              "runs": vals}
+        table["presets"][name] = summary
+    path = out / f"compare-{'-'.join(args.names)}.json"
+    path.write_text(json.dumps(table, indent=2) + "\n")
+    print(f"wrote {path}")
+    return 0
+
+
+def _train_one(name: str, run: Path, steps, seed) -> int:
+    cmd = ANIMA + ["train", str(ROOT / "presets" / f"{name}.yaml"), "--run-dir", str(run)]
+    if steps:
+        cmd += ["--steps", str(steps)]
+    if seed is not None:
+        cmd += ["--seed", str(seed)]
+    if (run / "checkpoints").is_dir() and any((run / "checkpoints").iterdir()):
+        cmd.append("--resume")
+    print("+", " ".join(cmd), flush=True)
+    return subprocess.call(cmd)
+
+
+def _eval_one(name: str, run: Path, episodes: int) -> dict | None:
+    cmd = ANIMA + ["eval", str(run), "--episodes", str(episodes), "--seconds", "10", "--json"]
+    if sweep_label(name):
+        cmd += ["--sweep", sweep_label(name)]
+    print("+", " ".join(cmd), flush=True)
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    if res.returncode != 0:
+        print(res.stderr, file=sys.stderr)
+        return None
+    return json.loads(res.stdout)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     for cmd, fn in (("train", cmd_train), ("eval", cmd_eval), ("plot", cmd_plot),
-                    ("ship", cmd_ship)):
+                    ("ship", cmd_ship), ("compare", cmd_compare)):
         q = sub.add_parser(cmd)
         q.add_argument("names", nargs="+")
         q.add_argument("--runs", default=str(ROOT / "runs" / "results"))
@@ -173,6 +233,7 @@ def main(argv=None) -> int:
         q.add_argument("--steps", type=int, default=None)
         q.add_argument("--seed", type=int, default=None)
         q.add_argument("--episodes", type=int, default=16)
+        q.add_argument("--seeds", type=int, default=3)
         q.set_defaults(func=fn)
     args = p.parse_args(argv)
     return args.func(args)

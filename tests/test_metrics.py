@@ -40,10 +40,14 @@ def test_lead_consistency_sees_which_foot_lands_first():
 
 def test_summary_of_a_gallop_and_of_a_biped_run():
     gallop = [{"correlation": 0.3, "left_first": 20, "right_first": 0, "flight_steps": 10,
-               "steps": 100}]
+               "steps": 100, "sums": {"ArmAngVelSumMag": 250.0}},
+              {"correlation": 0.5, "left_first": 0, "right_first": 0, "flight_steps": 0,
+               "steps": 100, "sums": {"ArmAngVelSumMag": 150.0}}]
+    assert metrics.summarize(gallop)["means"] == {"ArmAngVelSumMag": 2.0}
     s = metrics.summarize(gallop)["gait"]
+    assert s["contact_correlation"] == pytest.approx(0.4) and s["gait_episodes"] == 2
     assert s["lead_consistency"] == 1.0 and s["leading_foot"] == "left"
-    assert s["flight_fraction"] == pytest.approx(0.1)
+    assert s["flight_fraction"] == pytest.approx(0.05)
     biped = [{"correlation": -0.9, "left_first": 10, "right_first": 10, "flight_steps": 0,
               "steps": 100}]
     s = metrics.summarize(biped)["gait"]
@@ -110,6 +114,7 @@ def test_eval_sweep_spreads_the_targets_and_reports_each(run_dir, capsys):
     assert len(sw["mae"]) == 3 and sw["worst_mae"] == max(sw["mae"])
     assert out["held"]["CoMVelX"] == "sweep"
     assert {"contact_correlation", "lead_consistency", "flight_fraction"} <= set(out["gait"])
+    assert set(metrics.MEAN_LABELS) == set(out["means"])
 
 
 def test_eval_sweep_of_an_unknown_label_is_a_one_line_error(run_dir, capsys):
@@ -117,3 +122,23 @@ def test_eval_sweep_of_an_unknown_label_is_a_one_line_error(run_dir, capsys):
     err = capsys.readouterr().err
     assert err.startswith("error: --sweep PelvisHeight") and err.count("\n") == 1
     assert "can sweep: CoMVelX" in err
+
+
+def test_results_script_plots_a_runs_curves(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "results.py"
+    mod_spec = importlib.util.spec_from_file_location("results", path)
+    results = importlib.util.module_from_spec(mod_spec)
+    mod_spec.loader.exec_module(results)
+    runs = tmp_path / "runs"
+    (runs / "tiny").mkdir(parents=True)
+    rows = [{"step": 2048 * k, "Environment/Cumulative Reward": 1.0 + k,
+             "Environment/Episode Length": 10 + k, "Tracking/CoMVelX": 1.0 / (k + 1),
+             "Rewards/CoMVelXError": 0.1 * k, "Rewards/CoMVelXError/satisfied": 0.05 * k}
+            for k in range(10)]
+    (runs / "tiny" / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert results.main(["plot", "tiny", "--runs", str(runs), "--out", str(tmp_path)]) == 0
+    png = (tmp_path / "tiny.png").read_bytes()
+    assert png.startswith(b"\x89PNG") and len(png) > 5000
