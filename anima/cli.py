@@ -210,8 +210,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("render", help="render a trained policy to a video")
     p.add_argument("run_dir")
-    p.add_argument("--out", required=True, metavar="FILE.mp4")
+    p.add_argument("--out", required=True, metavar="FILE.mp4|FILE.png",
+                   help="an mp4 video, or a .png strip of --frames frames")
     p.add_argument("--seconds", type=_positive_float, default=10.0)
+    p.add_argument("--frames", type=_positive_int, default=6, help="frames in a .png strip")
     p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
     p.set_defaults(func=_delegate("render"))
 

@@ -220,9 +220,38 @@ def write_mp4(path, fps: float, frames_iter, width: int = WIDTH, height: int = H
     return n
 
 
-def render(pol, out, seconds: float, holds=None) -> dict:
-    """Render ``pol`` to the mp4 ``out``; returns {"frames", "fps", "seconds"}."""
+def write_png(path, img: np.ndarray) -> None:
+    """A uint8 [H, W, 3] image as an 8-bit RGB PNG (zlib, no other dependency)."""
+    import struct
+    import zlib
+
+    h, w, _ = img.shape
+    raw = b"".join(b"\x00" + np.ascontiguousarray(row).tobytes() for row in img)
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+    Path(path).write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+                           + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+
+
+def strip(frames_iter, n_total: int, count: int, scale: int = 2) -> np.ndarray:
+    """``count`` frames evenly spread over the ``n_total`` of ``frames_iter``, side by
+    side, each shrunk by ``scale``."""
+    picks = set(np.linspace(0, n_total - 1, count).round().astype(int).tolist())
+    chosen = [img[::scale, ::scale] for k, img in enumerate(frames_iter) if k in picks]
+    return np.concatenate(chosen, axis=1)
+
+
+def render(pol, out, seconds: float, holds=None, strip_frames: int = 6) -> dict:
+    """Render ``pol`` to ``out``: an mp4 video, or a .png strip of ``strip_frames``
+    frames spread over the run; returns {"frames", "fps", "seconds"}."""
     fps, gen = frames(pol, seconds, holds)
+    if Path(out).suffix.lower() == ".png":
+        n_total = int(round(seconds * fps))
+        write_png(out, strip(gen, n_total, min(strip_frames, n_total)))
+        return {"frames": min(strip_frames, n_total), "fps": fps, "seconds": seconds}
     n = write_mp4(out, fps, gen)
     return {"frames": n, "fps": fps, "seconds": seconds}
 
@@ -232,14 +261,17 @@ def cli(args) -> int:
     from anima.evaluate import parse_holds
 
     out = Path(args.out)
-    if out.suffix.lower() != ".mp4":
-        raise UsageError(f"--out {args.out}: must be an .mp4 file")
+    if out.suffix.lower() not in (".mp4", ".png"):
+        raise UsageError(f"--out {args.out}: must be an .mp4 video or a .png frame strip")
     if not out.parent.is_dir():
         raise UsageError(f"--out {args.out}: folder {out.parent} does not exist")
     pol = policy_lib.load(args.run_dir)
     holds = parse_holds(pol.spec, args.set)
     if gl_platform() is None:
         raise UsageError(MISSING_GL)
-    result = render(pol, out, args.seconds, holds)
-    print(f"wrote {out}: {result['frames']} frames at {result['fps']:g} fps")
+    result = render(pol, out, args.seconds, holds, strip_frames=args.frames)
+    if out.suffix.lower() == ".png":
+        print(f"wrote {out}: a strip of {result['frames']} frames over {args.seconds:g} s")
+    else:
+        print(f"wrote {out}: {result['frames']} frames at {result['fps']:g} fps")
     return 0

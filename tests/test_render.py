@@ -45,6 +45,25 @@ def test_render_writes_an_mp4_of_real_frames(run_dir, tmp_path, capsys):
     assert np.abs(frames[0].astype(int) - frames[-1]).mean() > 1  # it moves
 
 
+def test_render_writes_a_png_frame_strip(run_dir, tmp_path, capsys):
+    out = tmp_path / "strip.png"
+    assert main(["render", str(run_dir), "--out", str(out), "--seconds", "1", "--frames", "4"]) == 0
+    assert "a strip of 4 frames" in capsys.readouterr().out
+    import zlib
+
+    data = out.read_bytes()
+    assert data.startswith(b"\x89PNG\r\n\x1a\n")
+    w, h = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    assert (w, h) == (4 * render.WIDTH // 2, render.HEIGHT // 2)
+    idat = data.index(b"IDAT")
+    n = int.from_bytes(data[idat - 4:idat], "big")
+    rows = np.frombuffer(zlib.decompress(data[idat + 4:idat + 4 + n]), np.uint8).reshape(h, -1)
+    img = rows[:, 1:].reshape(h, w, 3)  # filter byte 0 on each row
+    assert img.std() > 20
+    left, right = img[:, : w // 4], img[:, -w // 4:]
+    assert np.abs(left.astype(int) - right).mean() > 1  # frames from different times
+
+
 def test_targets_are_drawn_as_markers(run_dir):
     pol = policy_lib.load(run_dir)
     env = make_env(pol, 1)
@@ -65,7 +84,7 @@ def test_targets_are_drawn_as_markers(run_dir):
 
 
 def test_render_mistakes_are_one_line_errors(run_dir, tmp_path, capsys):
-    for out in (tmp_path / "walk.gif", tmp_path / "nowhere" / "walk.mp4"):
+    for out in (tmp_path / "walk.gif", tmp_path / "nowhere" / "walk.mp4"):  # .png is a strip
         assert main(["render", str(run_dir), "--out", str(out)]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and str(out) in err
