@@ -520,6 +520,7 @@ class Training(_Model):
     epochs: PositiveInt | None = None
     unroll: PositiveInt | None = None
     normalize: Bool | None = None
+    init_mean: Annotated[Literal["pose", "zero"], BeforeValidator(_choice("pose", "zero"))] | None = None
 
     @field_validator("hidden", mode="after")
     @classmethod

@@ -32,6 +32,7 @@ import numpy as np
 import yaml
 
 from anima import policy as policy_lib
+from anima import rollout
 from anima import spec as spec_lib
 from anima.env import Env
 from anima.errors import UsageError
@@ -238,7 +239,7 @@ def _stored_config(cfg: Config, stored: dict) -> Config:
     """``cfg`` with the settings a run was trained with (all but ``steps``), so that a
     changed preset default cannot silently alter, or break, a resumed run."""
     kinds = {f.name: f.type for f in dataclasses.fields(Config)}
-    cast = {"int": int, "float": float, "bool": bool}
+    cast = {"int": int, "float": float, "bool": bool, "str": str}
     kept = {k: (tuple(int(h) for h in np.asarray(v)) if k == "hidden" else cast[kinds[k]](v))
             for k, v in stored.items() if k in kinds and k != "steps"}
     return dataclasses.replace(cfg, **kept)
@@ -279,13 +280,21 @@ def collect(learner: Learner, env: Env, state: TrainingState, obs, buf: dict, st
 def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
           seed: int | None = None, resume: bool = False, stop_at: int | None = None,
           report_steps: int = REPORT_STEPS, checkpoint_steps: int = CHECKPOINT_STEPS,
-          keep: int = KEEP, progress: Callable[[str], None] | None = None) -> dict:
+          keep: int = KEEP, progress: Callable[[str], None] | None = None,
+          backend: str | None = None) -> dict:
     """Train ``spec`` into ``run_dir``; returns {"step", "stopped", "config", "last"}.
 
     steps, envs, seed override the spec's ``training:`` (which overrides its preset).
     ``stop_at`` stops (with a checkpoint) once that many decisions are done, as an
-    interruption would: the test of exact resume uses it.
+    interruption would: the test of exact resume uses it. ``backend`` ("cpu" or
+    "mjx") overrides the spec's ``physics.backend``; "mjx" trains on the device
+    (:mod:`anima.ppo.device`).
     """
+    if (backend or spec.physics.backend) == "mjx":
+        from anima.ppo import device
+        return device.train(spec, run_dir, steps=steps, envs=envs, seed=seed, resume=resume,
+                            stop_at=stop_at, report_steps=report_steps,
+                            checkpoint_steps=checkpoint_steps, keep=keep, progress=progress)
     progress = progress or (lambda line: print(line, flush=True))
     run_dir = Path(run_dir)
     start_step, state_dict = 0, None
@@ -313,7 +322,8 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
     env = Env(spec, cfg.envs, seed=cfg.seed)
     learner = Learner(cfg, env.obs_dim, env.action_dim)
     stats = Stats(cfg.envs, len(env.term_names), len(env.item_labels))
-    state = learner.init(cfg.seed)
+    state = learner.init(cfg.seed, mean_action=(rollout.hold_pose_action(env)
+                                                if cfg.init_mean == "pose" else None))
     obs = env.reset(seed=cfg.seed)
     if state_dict is not None:
         state, obs = _restore(learner, env, stats, state_dict, state)
@@ -389,7 +399,7 @@ def cli(args) -> int:
     except spec_lib.SpecError as err:
         raise UsageError(f"{args.spec}: {err}") from None
     out = train(spec, args.run_dir, steps=args.steps, envs=args.envs, seed=args.seed,
-                resume=args.resume)
+                resume=args.resume, backend=getattr(args, "backend", None))
     if out["signal"] is not None:
         return 128 + int(out["signal"])
     return 0

@@ -241,3 +241,23 @@ def test_resume_without_a_run_is_a_usage_error(tmp_path, capsys):
     err = _one_line_error(capsys, ["train", str(spec_file), "--run-dir", str(tmp_path / "none"),
                                    "--resume"])
     assert "nothing to resume" in err
+
+
+def test_init_mean_pose_starts_the_policy_at_the_initial_pose():
+    from anima.ppo import networks
+    from anima.ppo.learner import Learner, resolve
+
+    spec = spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
+                          "training: {preset: fast, init_mean: pose}\n")
+    cfg = resolve(spec.training)
+    plain = spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n")
+    assert cfg.init_mean == "pose" and resolve(plain.training).init_mean == "zero"
+    env = Env(spec, 2, seed=0)
+    want = rollout.hold_pose_action(env)
+    learner = Learner(cfg, env.obs_dim, env.action_dim)
+    state = learner.init(0, mean_action=want)
+    mean, _ = learner.policy_apply(state.params, networks.normalize(state.normalizer, env.reset()))
+    np.testing.assert_allclose(np.asarray(mean), np.broadcast_to(want, mean.shape), atol=0.05)
+    with pytest.raises(spec_lib.SpecError, match="training.init_mean"):
+        spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
+                       "training: {init_mean: crouch}\n")

@@ -41,6 +41,10 @@ class Config:
     unroll: int             # control steps collected per character per iteration
     epochs: int
     normalize: bool         # running observation normalization
+    # the untrained policy's mean action: "pose" = the PD targets of the initial pose
+    # at full strength (the last layer's bias), "zero" = mid-range targets at half
+    # strength (ML-Agents' Walker)
+    init_mean: str = "zero"
 
     @property
     def buffer_size(self) -> int:
@@ -97,7 +101,8 @@ def resolve(training, steps: int | None = None, envs: int | None = None,
         unroll = max(1, round(buffer / merged["envs"]))
     cfg = Config(unroll=int(unroll), **{k: merged[k] for k in (
         "steps", "envs", "seed", "learning_rate", "entropy_coef", "clip_epsilon", "gae_lambda",
-        "gamma", "batch_size", "epochs", "normalize")}, hidden=tuple(merged["hidden"]))
+        "gamma", "batch_size", "epochs", "normalize")}, hidden=tuple(merged["hidden"]),
+        init_mean=merged.get("init_mean", "zero"))
     if cfg.batch_size > cfg.buffer_size:
         raise UsageError(f"training.batch_size ({cfg.batch_size}) must be at most the buffer "
                          f"(envs × unroll = {cfg.envs} × {cfg.unroll} = {cfg.buffer_size})")
@@ -164,9 +169,17 @@ class Learner:
         self.value = jax.jit(self._value)
         self.update = jax.jit(self._update)
 
-    def init(self, seed: int) -> TrainingState:
+    def init(self, seed: int, mean_action=None) -> TrainingState:
+        """Fresh parameters; ``mean_action`` [A], if given, becomes the untrained
+        policy's mean (the bias of its last layer, whose weights start near 0)."""
         key, k_init = jax.random.split(jax.random.PRNGKey(seed))
         params = self.init_params(k_init)
+        if mean_action is not None:
+            layers = params["policy"]["params"]
+            last = f"Dense_{len(layers) - 1}"
+            layers = {**layers, last: {**layers[last],
+                                       "bias": jnp.asarray(mean_action, jnp.float32)}}
+            params = {**params, "policy": {**params["policy"], "params": layers}}
         return TrainingState(params, self.tx.init(params),
                              networks.normalizer_init(self.obs_dim), key)
 
