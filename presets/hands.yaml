@@ -39,5 +39,8 @@ locks:
   right_thigh: [rotation, translation]
   right_shin: [rotation, translation]
   right_foot: [rotation, translation]
-termination: {head_below: null, ground_contact: false}
-training: {preset: fast}
+# Short episodes: each draws new targets, so 3 s episodes show the arms five times
+# as many reaches per step of training as 10 s ones; the horizon is short too (a
+# reach takes well under a second: gamma 0.95, as the reaching test of the training issue).
+termination: {head_below: null, ground_contact: false, max_seconds: 3.0}
+training: {preset: fast, gamma: 0.95}
