@@ -8,9 +8,15 @@ export JAX_PLATFORMS ?= cpu
 # Debian packages for offscreen rendering (EGL, with OSMesa as the fallback)
 RENDER_DEBS := libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgbm1 libosmesa6
 
-.PHONY: install debs demo test bench lock clean
+# The studio page (anima/studio/web, TypeScript + Vite) builds into anima/studio/static.
+WEB        := anima/studio/web
+WEB_OUT    := anima/studio/static/index.html
+NODE_STAMP := $(WEB)/node_modules/.installed-$(shell cat $(WEB)/package.json $(WEB)/package-lock.json | cksum | cut -d' ' -f1)
+WEB_SRC    := $(shell find $(WEB)/src $(WEB)/index.html $(WEB)/vite.config.ts $(WEB)/tsconfig.json -type f 2>/dev/null)
 
-install: debs $(STAMP)
+.PHONY: install debs chromium web demo test bench lock clean
+
+install: debs chromium $(STAMP) web
 
 debs:
 	@command -v dpkg-query >/dev/null || { echo "no dpkg: install $(RENDER_DEBS) yourself"; exit 0; }; \
@@ -19,6 +25,25 @@ debs:
 	  echo "installing Debian packages:" $$missing; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
+
+# Debian's Chromium, for the studio's end-to-end tests (Playwright drives it; no browser download)
+chromium:
+	@command -v dpkg-query >/dev/null || { echo "no dpkg: install chromium yourself for tests/e2e"; exit 0; }; \
+	if ! dpkg-query -W -f='$${Status}' chromium 2>/dev/null | grep -q "ok installed"; then \
+	  echo "installing Debian packages: chromium"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends chromium; \
+	fi
+
+web: $(WEB_OUT)
+
+$(NODE_STAMP): $(WEB)/package.json $(WEB)/package-lock.json
+	@command -v npm >/dev/null || { echo "npm is missing: install Node.js 20+ to build the studio page"; exit 1; }
+	npm --prefix $(WEB) ci --no-audit --no-fund
+	touch $@
+
+$(WEB_OUT): $(NODE_STAMP) $(WEB_SRC)
+	npm --prefix $(WEB) run build
+	touch $@
 
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -38,6 +63,7 @@ demo: install
 
 test: install
 	$(BIN)/python -m pytest
+	npm --prefix $(WEB) test
 
 bench: install
 	$(BIN)/anima bench

@@ -353,6 +353,7 @@ def test_two_sockets_on_one_run(env):
     with client.websocket_connect("/ws/play/r1") as a, client.websocket_connect("/ws/play/r1") as b:
         assert a.receive_json()["type"] == "hello" and b.receive_json()["type"] == "hello"
         a.send_json({"type": "set", "label": "CoMVelX", "value": 1.75})
+        assert _until(a, "ack")["of"] == "set"  # past the frames queued before it (one socket may start sooner)
         for _ in range(3):
             fa, _ = _frames(a, 10)
             fb, _ = _frames(b, 10)
@@ -520,3 +521,83 @@ def test_cross_origin_refused(env):
                        base_url="http://localhost:8765")
     assert local.get("/api/labels").status_code == 200
     assert local.get("/api/labels", headers={"host": "rebound.example:8765"}).status_code == 403
+
+
+# -- the page's helpers: geoms and forward kinematics without a run ------------------------------
+
+def test_character_geoms(env):
+    client, _, _ = env
+    out = client.get("/api/character/geoms?name=walker").json()
+    assert out["bodies"][0] == "pelvis" and len(out["bodies"]) == 16
+    moving = {g["body"] for g in out["geoms"] if g["body"] is not None}
+    assert moving == set(out["bodies"])
+    assert any(g["type"] == "plane" and g["body"] is None for g in out["geoms"])
+    assert client.get("/api/character/geoms?name=nobody").status_code == 404
+
+
+def test_character_fk(env):
+    client, _, _ = env
+    stand = client.post("/api/character/fk?name=walker", json={}).json()["bodies"]
+    assert set(stand) == set(client.get("/api/character").json()["bodies"])
+    assert all(len(v) == 7 for v in stand.values())
+    assert stand["head"][2] > stand["pelvis"][2] > stand["left_foot"][2]  # z up
+    dof = next(d for d in client.get("/api/character").json()["dofs"]
+               if d["name"].startswith("left_upper_arm"))
+    lo, hi = dof["range_deg"]
+    moved = client.post("/api/character/fk", json={"pose": {dof["name"]: hi}}).json()["bodies"]
+    assert moved["left_hand"] != stand["left_hand"] and moved["right_hand"] == pytest.approx(
+        stand["right_hand"], abs=1e-6)
+    r = client.post("/api/character/fk", json={dof["name"]: hi + 50})
+    assert r.status_code == 422 and r.json()["path"] == dof["name"]
+    r = client.post("/api/character/fk", json={"no_such_dof": 1})
+    assert r.status_code == 422 and r.json()["path"] == "no_such_dof"
+
+
+def test_fallback_page_when_not_built(env, monkeypatch):
+    from anima.studio import server
+
+    client, _, _ = env
+    monkeypatch.setattr(server, "STATIC", Path("/nonexistent-anima-static"))
+    r = client.get("/")
+    assert r.status_code == 200 and "not built" in r.text and "make web" in r.text
+    assert client.get("/index.html").status_code == 200
+    r = client.get("/assets/index.js")
+    assert r.status_code == 404 and "not built" in r.json()["error"]
+    assert client.get("/api/nothing").status_code == 404
+
+
+def test_scenes(env):
+    client, _, _ = env
+    out = client.get("/api/scenes").json()
+    assert out["flat"] == {} and out["stairs"]["steps"] == 10 and "door_width" in out["doors"]
+
+
+def test_run_total_steps_from_log(tmp_path):
+    from anima.studio.runs import LOGS, Runs
+
+    runs = Runs(tmp_path)
+    (tmp_path / "a").mkdir()
+    (tmp_path / LOGS).mkdir()
+    (tmp_path / LOGS / "a.log").write_text("step 19,968/45,000 (44%)  924 steps/s\n"
+                                           "step 39,936/45,056 (89%)  2,039 steps/s\n")
+    info = runs.info("a")
+    assert info["steps_total"] == 45056 and info["eta_s"] is None  # not running here
+    assert runs.info("a")["step"] is None
+    (tmp_path / "b").mkdir()
+    assert runs.info("b")["steps_total"] is None
+
+
+def test_check_resolves_files_against_the_given_path(env):
+    client, ws, _ = env
+    assert client.put("/api/poses/lean?character=walker", json={"spine_flex": 10}).status_code in (200, 201)
+    spec = {**SPEC, "poses": "../../poses/_library.yaml", "initial_pose": "lean"}
+    assert client.post("/api/check?path=sub/x.yaml", json=spec).status_code == 200
+    r = client.post("/api/check", json=spec)  # from specs/: that file is outside the workspace
+    assert r.status_code == 422 and r.json()["path"] == "poses"
+    assert client.post("/api/check?path=../x.yaml", json=spec).status_code == 400
+    assert client.put("/api/specs/sub/x.yaml", json=spec).status_code == 201
+    assert (ws / "specs" / "sub" / "x.yaml").is_file()
+    r = client.put("/api/specs/other/y.yaml", json={**spec, "initial_pose": "nope"})
+    assert r.status_code == 422 and not (ws / "specs" / "other").exists()  # nothing left behind
+    assert client.post("/api/check?path=new/z.yaml", json=spec).status_code == 200
+    assert not (ws / "specs" / "new").exists()

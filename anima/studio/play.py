@@ -125,6 +125,56 @@ def policy_for(run_dir: Path):
         return pol
 
 
+# -- environments, reused between sessions -------------------------------------
+
+# Building an Env (its model, its compiled step) takes seconds on a small machine; a
+# session that ends gives its Env back here and the next session of the same policy
+# takes it (a reconnect, a tab reopened), reset to a fresh start (seed 0, no holds).
+POOL_PER_POLICY = 2
+POOL_MAX = 6  # environments kept in all (the least recently returned closed first)
+_ENV_POOL: dict[int, tuple[object, list]] = {}  # id(policy) -> (policy, [Env]), oldest first
+_POOL_LOCK = threading.Lock()
+
+
+def _take_env(pol):
+    from anima.env import Env
+
+    stale = []
+    env = None
+    with _POOL_LOCK:
+        live = {id(p) for p in _POLICIES.values()} | {id(pol)}
+        for k in [k for k in _ENV_POOL if k not in live]:  # a replaced checkpoint's
+            stale.extend(_ENV_POOL.pop(k)[1])
+        entry = _ENV_POOL.get(id(pol))
+        if entry is not None and entry[1]:
+            env = entry[1].pop()
+            if not entry[1]:
+                del _ENV_POOL[id(pol)]
+    for e in stale:
+        e.close()
+    if env is None:
+        return Env(pol.spec, nsim=1, seed=0)
+    env.hold_targets(None)
+    return env
+
+
+def _give_env(pol, env) -> None:
+    drop = [env]
+    with _POOL_LOCK:
+        entry = _ENV_POOL.pop(id(pol), None) or (pol, [])
+        if entry[0] is pol and len(entry[1]) < POOL_PER_POLICY:
+            entry[1].append(env)
+            drop = []
+        _ENV_POOL[id(pol)] = entry  # most recently returned last
+        while sum(len(e[1]) for e in _ENV_POOL.values()) > POOL_MAX:
+            oldest = next(k for k, e in _ENV_POOL.items() if e[1])
+            drop.append(_ENV_POOL[oldest][1].pop(0))
+            if not _ENV_POOL[oldest][1]:
+                del _ENV_POOL[oldest]
+    for e in drop:
+        e.close()
+
+
 # -- geoms ------------------------------------------------------------------
 
 _GEOM_TYPES = {int(v): k[len("mjGEOM_"):].lower() for k, v in mujoco.mjtGeom.__members__.items()}
@@ -171,11 +221,9 @@ class PlaySession:
     """One simulation of ``pol`` (a loaded Policy); blocking methods, one stepping thread."""
 
     def __init__(self, pol):
-        from anima.env import Env
-
         self.pol = pol
         self.spec = pol.spec
-        self.env = Env(pol.spec, nsim=1, seed=0)
+        self.env = _take_env(pol)
         self.dt = self.env.ctrl_dt
         self.scalars = [i.label for i in self.spec.realtime_info]
         self.positions = {p.label: p for p in self.spec.realtime_positions}
@@ -186,10 +234,11 @@ class PlaySession:
         self.episodes = 0
         self.falls = 0
         self._pending: list = []
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()   # the command queue
+        self._busy = threading.Lock()   # the environment (a step, or closing)
         self._last_info = None
         self._qvel = self.env.backend.batch.bind("qvel")
-        self.obs = self.env.reset()
+        self.obs = self.env.reset(seed=0)
         self._ids = np.asarray(self.env.layout.body_ids)
         self._names = list(self.spec.character_desc.bodies)
 
@@ -266,6 +315,12 @@ class PlaySession:
 
     def advance(self) -> dict:
         """Apply the queued commands, then one control step unless paused; the frame."""
+        with self._busy:  # close() waits for a step still running in its worker thread
+            if self.env is None:
+                raise RuntimeError("the session is closed")
+            return self._advance()
+
+    def _advance(self) -> dict:
         with self._lock:
             pending, self._pending = self._pending, []
         for msg in pending:
@@ -332,7 +387,11 @@ class PlaySession:
                 **model_description(self.env)}
 
     def close(self) -> None:
-        self.env.close()
+        """End the session: its Env goes back to the pool (or is closed)."""
+        with self._busy:
+            env, self.env = self.env, None
+        if env is not None:
+            _give_env(self.pol, env)
 
 
 def _num(v) -> float | None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -88,6 +89,7 @@ class Runs:
     def __init__(self, root: Path):
         self.root = root
         self.procs: dict[str, subprocess.Popen] = {}
+        self.totals: dict[str, int] = {}  # --steps given to a trainer started here
         self.lock = threading.Lock()
 
     def status(self, name: str) -> str:
@@ -100,12 +102,20 @@ class Runs:
         last = rows[-1] if rows else {}
         ckpts = sorted(p.name for p in (d / "checkpoints").glob("*")) if (d / "checkpoints").is_dir() else []
         proc = self.procs.get(name)
+        status = self.status(name)
+        step, rate = last.get("step"), last.get("Perf/steps_per_s")
+        total = self.totals.get(name) or self._total_from_log(name)
+        eta = None
+        if status == "running" and total and step is not None and rate:
+            eta = max(0.0, (total - step) / rate)
         return {
             "name": name,
-            "status": self.status(name),
-            "step": last.get("step"),
+            "status": status,
+            "step": step,
+            "steps_total": total,
+            "eta_s": eta,
             "reward": last.get("Environment/Cumulative Reward"),
-            "steps_per_s": last.get("Perf/steps_per_s"),
+            "steps_per_s": rate,
             "metrics_rows": n,
             "has_checkpoint": bool(ckpts),
             "has_spec": (d / "spec.yaml").is_file(),
@@ -141,6 +151,10 @@ class Runs:
             finally:
                 log.close()
             self.procs[name] = proc
+            if steps is not None:
+                self.totals[name] = int(steps)
+            else:
+                self.totals.pop(name, None)
             return {"name": name, "status": "running", "pid": proc.pid, "command": cmd}
 
     def stop(self, name: str) -> bool:
@@ -149,6 +163,11 @@ class Runs:
             return False
         proc.send_signal(signal.SIGINT)
         return True
+
+    def _total_from_log(self, name: str) -> int | None:
+        """The step count the trainer aims at, from its last progress line ("step 4,096/8,192")."""
+        found = re.findall(r"step ([\d,]+)/([\d,]+)", self.log_tail(name, 2000))
+        return int(found[-1][1].replace(",", "")) if found else None
 
     def log_path(self, name: str) -> Path:
         return self.root / LOGS / f"{name}.log"

@@ -18,7 +18,7 @@ from pathlib import Path
 from starlette.applications import Starlette
 from starlette.exceptions import HTTPException
 from starlette.requests import Request
-from starlette.responses import FileResponse, JSONResponse
+from starlette.responses import FileResponse, HTMLResponse, JSONResponse
 from starlette.routing import Mount, Route, WebSocketRoute
 from starlette.staticfiles import StaticFiles
 from starlette.websockets import WebSocket, WebSocketDisconnect
@@ -33,6 +33,20 @@ STATIC = Path(__file__).parent / "static"
 MAX_BODY = 1024 * 1024     # bytes of one request body
 POLL_S = 0.25              # metrics socket: how often the file is looked at
 PAUSED_FRAME_S = 0.1       # play socket: frame interval while paused
+
+# Served at / when the page is not built (anima/studio/static/ is the Vite build of
+# anima/studio/web/: `make web`).
+FALLBACK_PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>Anima studio</title>
+<style>body { font-family: system-ui, sans-serif; max-width: 46rem; margin: 2rem auto;
+padding: 0 1rem; color: #222; } code { background: #f3f3f3; padding: 0 .2rem; }</style>
+</head><body><h1>Anima studio</h1>
+<p id="status">The studio page is not built. Build it with <code>make web</code> (or
+<code>npm --prefix anima/studio/web ci &amp;&amp; npm --prefix anima/studio/web run build</code>)
+and reload. The server and its API work without it: <a href="/api">GET /api</a> lists the
+routes, <code>docs/studio.md</code> documents them.</p>
+</body></html>
+"""
 
 
 class ApiError(Exception):
@@ -75,6 +89,25 @@ def _spec_from_body(ws: Workspace, body, base_dir: Path) -> spec_lib.Spec:
     return ws.validate(body, base_dir)
 
 
+@contextlib.contextmanager
+def _folder(path: Path):
+    """``path`` exists inside the block (a spec's relative files, ``../poses/x.yaml``, resolve
+    only from an existing folder); the folders made for it are removed after, if still empty."""
+    made = []
+    p = path
+    while not p.exists():
+        made.append(p)
+        p = p.parent
+    for d in reversed(made):
+        d.mkdir()
+    try:
+        yield
+    finally:
+        for d in made:
+            with contextlib.suppress(OSError):
+                d.rmdir()
+
+
 def _report(spec) -> dict:
     from anima.cli import check_report
 
@@ -98,6 +131,20 @@ def _character_json(char) -> dict:
         "roles": dict(char.roles),
         "poses": {k: dict(v) for k, v in char.poses.items()},
     }
+
+
+class _Static:
+    """The built page's files (StaticFiles over STATIC); 404 while it is not built."""
+
+    def __init__(self):
+        self.files: StaticFiles | None = None
+
+    async def __call__(self, scope, receive, send):
+        if not STATIC.is_dir():
+            raise HTTPException(404, "not found (the studio page is not built: make web)")
+        if self.files is None or Path(self.files.directory) != STATIC:
+            self.files = StaticFiles(directory=STATIC, html=True)
+        await self.files(scope, receive, send)
 
 
 class SameOrigin:
@@ -173,16 +220,61 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
         return JSONResponse([{"name": l.name, "kind": l.kind, "unit": l.unit,
                               "description": l.description} for l in info.REGISTRY.values()])
 
-    async def character(request):
+    def _named_character(request):
         from anima import characters
 
         name = request.query_params.get("name", "walker")
         try:
-            char = characters.get(name)
+            return characters.get(name)
         except KeyError:
             raise ApiError(404, f"no character {name!r} (characters: "
                                 f"{', '.join(characters.CHARACTERS)})") from None
-        return JSONResponse(_character_json(char))
+
+    async def character(request):
+        return JSONResponse(_character_json(_named_character(request)))
+
+    async def character_geoms(request):
+        char = _named_character(request)
+
+        def describe():
+            import mujoco
+            from anima.physics.model import build
+
+            model, layout = build(char, pose_deg=char.poses.get("stand"))
+            data = mujoco.MjData(model)
+            data.qpos[:] = layout.qpos0
+            mujoco.mj_forward(model, data)
+            return {"geoms": play_lib.geoms(model, data), "bodies": list(char.bodies)}
+        return JSONResponse(await asyncio.to_thread(describe))
+
+    async def character_fk(request):
+        char = _named_character(request)
+        body = await _body(request)
+        if isinstance(body, dict) and isinstance(body.get("pose"), dict):
+            body = body["pose"]
+        if body is None:
+            body = {}
+        try:
+            pose = validate_pose(body, char)
+        except Invalid as err:
+            return _invalid(err)
+
+        def kinematics():
+            import mujoco
+            from anima.physics.model import build
+
+            model, layout = build(char, pose_deg=pose)  # placed standing on the ground
+            data = mujoco.MjData(model)
+            data.qpos[:] = layout.qpos0
+            mujoco.mj_kinematics(model, data)
+            return {name: [float(x) for x in (*data.xpos[b], *data.xquat[b])]
+                    for name, b in zip(char.bodies, layout.body_ids)}
+        return JSONResponse({"bodies": await asyncio.to_thread(kinematics)})
+
+    async def scenes_list(request):
+        import anima.scenes as scenes
+
+        return JSONResponse({name: dict(opts) for name, opts in scenes.SCENES.items()})
 
     async def characters_list(request):
         from anima import characters
@@ -239,19 +331,20 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
     async def spec_put(request):
         path = ws.resolve("specs", request.path_params["path"], suffixes=SPEC_SUFFIXES)
         body = await _body(request)
-        try:
-            spec = _spec_from_body(ws, body, path.parent)
-        except Invalid as err:
-            return _invalid(err)
-        text = spec_lib.dump(spec)
-        try:  # what is written must load back to the same spec (anima check accepts it)
-            again = spec_lib.loads(text, path.parent)
-        except spec_lib.SpecError as err:
-            raise ApiError(500, f"internal: the saved form does not load back: {err}") from None
-        if again != spec:
-            raise ApiError(500, "internal: the saved form does not load back to the same spec")
-        existed = path.exists()
-        ws.write_atomic(path, text)
+        with _folder(path.parent):  # a new sub-folder: its relative files resolve from it
+            try:
+                spec = _spec_from_body(ws, body, path.parent)
+            except Invalid as err:
+                return _invalid(err)
+            text = spec_lib.dump(spec)
+            try:  # what is written must load back to the same spec (anima check accepts it)
+                again = spec_lib.loads(text, path.parent)
+            except spec_lib.SpecError as err:
+                raise ApiError(500, f"internal: the saved form does not load back: {err}") from None
+            if again != spec:
+                raise ApiError(500, "internal: the saved form does not load back to the same spec")
+            existed = path.exists()
+            ws.write_atomic(path, text)
         return JSONResponse({"path": ws.relative("specs", path), "yaml": text,
                              "spec": spec_lib.to_dict(spec), "report": _report(spec)},
                             status_code=200 if existed else 201)
@@ -265,8 +358,12 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
 
     async def check(request):
         body = await _body(request)
+        base = ws.area("specs")
+        if request.query_params.get("path"):  # relative files as a spec saved there sees them
+            base = ws.resolve("specs", request.query_params["path"], suffixes=SPEC_SUFFIXES).parent
         try:
-            spec = _spec_from_body(ws, body, ws.area("specs"))
+            with _folder(base):
+                spec = _spec_from_body(ws, body, base)
         except Invalid as err:
             return _invalid(err)
         return JSONResponse(_report(spec))
@@ -529,7 +626,9 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
     # -- static ---------------------------------------------------------------------------
 
     async def index(request):
-        return FileResponse(STATIC / "index.html")
+        if (STATIC / "index.html").is_file():
+            return FileResponse(STATIC / "index.html")
+        return HTMLResponse(FALLBACK_PAGE)  # the page is not built (make web)
 
     async def api_index(request):
         return JSONResponse({"workspace": str(ws.root), "docs": "docs/studio.md", "routes": [
@@ -538,10 +637,14 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
 
     routes = [
         Route("/", index),
+        Route("/index.html", index),
         Route("/api", api_index),
         Route("/api/labels", labels),
         Route("/api/characters", characters_list),
+        Route("/api/scenes", scenes_list),
         Route("/api/character", character),
+        Route("/api/character/geoms", character_geoms),
+        Route("/api/character/fk", character_fk, methods=["POST"]),
         Route("/api/presets", presets_list),
         Route("/api/presets/{name}", preset_get),
         Route("/api/presets/{name}/copy", preset_copy, methods=["POST"]),
@@ -561,7 +664,7 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
         Route("/api/play/{run}/geoms", play_geoms),
         WebSocketRoute("/ws/runs/{name}/metrics", ws_metrics),
         WebSocketRoute("/ws/play/{run}", ws_play),
-        Mount("/", StaticFiles(directory=STATIC, html=True), name="static"),
+        Mount("/", _Static(), name="static"),
     ]
 
     async def on_api_error(request, exc: ApiError):

@@ -1,0 +1,255 @@
+// Training: start / stop / resume runs (anima train subprocesses), the list of runs,
+// live curves from the metrics socket.
+import type { Ctx } from "../ctx";
+import { ApiError } from "../api";
+import { h } from "../dom";
+import { type SeriesMap, chartKeys, formatDuration, polylinePoints, reduceMetrics } from "../metrics";
+
+interface RunInfo {
+  name: string; status: "running" | "stopped"; step: number | null; steps_total?: number | null;
+  eta_s?: number | null; reward: number | null; steps_per_s: number | null; metrics_rows: number;
+  has_checkpoint: boolean; has_spec: boolean; returncode: number | null;
+}
+
+const CHART_W = 280;
+const CHART_H = 90;
+const POLL_MS = 2000;
+
+function fmt(v: number | null | undefined, digits = 3): string {
+  if (v === null || v === undefined || !Number.isFinite(v)) return "–";
+  const a = Math.abs(v);
+  if (a !== 0 && (a < 1e-3 || a >= 1e5)) return v.toExponential(2);
+  return Number(v.toPrecision(digits + 1)).toString();
+}
+
+export function mount(el: HTMLElement, ctx: Ctx): void {
+  const { api, store } = ctx;
+  const source = h("select", { "data-testid": "train-source" });
+  const nameInput = h("input", { type: "text", placeholder: "run name", "data-testid": "train-name", size: 16 });
+  const stepsInput = h("input", { type: "number", min: 1, step: 1, placeholder: "spec's steps", "data-testid": "train-steps", class: "num wide" });
+  const startBtn = h("button", { class: "primary", "data-testid": "train-start" }, "Start training");
+  const status = h("div", { class: "status", "data-testid": "train-status" });
+  const runsBody = h("tbody");
+  const runsTable = h("table", { class: "grid runs", "data-testid": "runs-table" },
+    h("thead", {}, h("tr", {}, ...["run", "status", "step", "steps/s", "ETA", "reward", ""].map((t) => h("th", {}, t)))),
+    runsBody);
+  const chartsTitle = h("h3", { "data-testid": "charts-title" }, "Curves: choose a run");
+  const charts = h("div", { class: "charts", "data-testid": "charts" });
+  const logBox = h("pre", { class: "log", "data-testid": "run-log" });
+  el.append(
+    h("div", { class: "toolbar" },
+      h("label", {}, "spec ", source), h("label", {}, "run ", nameInput), h("label", {}, "steps ", stepsInput), startBtn),
+    status,
+    h("div", { class: "train-layout" },
+      h("div", { class: "runs-box" }, h("h3", {}, "Runs"), runsTable,
+        h("details", {}, h("summary", {}, "trainer output"), logBox)),
+      h("div", { class: "charts-box" }, chartsTitle, charts)));
+
+  const say = (text: string, bad = false) => {
+    status.textContent = text;
+    status.classList.toggle("bad", bad);
+  };
+
+  let watched: string | null = null;
+  let preferred: string | null = null; // the spec the editor saved last: offered first
+  store.onChange((_spec, why) => {
+    if (why === "saved" && store.path) preferred = `spec:${store.path}`;
+  });
+  let socket: WebSocket | null = null;
+  let series: SeriesMap = {};
+  const chartEls = new Map<string, { root: HTMLElement; line: SVGPolylineElement; value: HTMLElement; range: HTMLElement }>();
+
+  async function refreshSources(): Promise<void> {
+    const [specs, presets] = await Promise.all([
+      api.get<{ path: string }[]>("/api/specs"), api.get<{ name: string }[]>("/api/presets")]);
+    const keep = source.value;
+    source.innerHTML = "";
+    const g1 = h("optgroup", { label: "workspace specs" });
+    for (const s of specs) g1.append(h("option", { value: `spec:${s.path}` }, s.path));
+    const g2 = h("optgroup", { label: "presets (read-only)" });
+    for (const p of presets) g2.append(h("option", { value: `preset:${p.name}` }, p.name));
+    source.append(g1, g2);
+    const has = (v: string) => [...source.options].some((o) => o.value === v);
+    const editor = store.path && specs.some((s) => s.path === store.path) ? `spec:${store.path}` : "";
+    if (preferred && has(preferred)) source.value = preferred;
+    else source.value = keep && has(keep) ? keep : editor || source.options[0]?.value || "";
+    preferred = null;
+  }
+
+  function chart(key: string) {
+    let c = chartEls.get(key);
+    if (!c) {
+      const svgNS = "http://www.w3.org/2000/svg";
+      const svg = document.createElementNS(svgNS, "svg");
+      svg.setAttribute("viewBox", `0 0 ${CHART_W} ${CHART_H}`);
+      svg.setAttribute("width", String(CHART_W));
+      svg.setAttribute("height", String(CHART_H));
+      const line = document.createElementNS(svgNS, "polyline");
+      line.setAttribute("fill", "none");
+      line.setAttribute("stroke", key.endsWith("/satisfied") ? "#2a9d5b" : key.startsWith("Tracking/") ? "#d1495b" : "#2f6fdf");
+      line.setAttribute("stroke-width", "1.6");
+      svg.appendChild(line);
+      const value = h("span", { class: "chart-value" });
+      const range = h("div", { class: "chart-range" });
+      const root = h("div", { class: "chart", "data-testid": `chart-${key}`, "data-key": key, "data-points": "0" },
+        h("div", { class: "chart-title" }, h("span", {}, key), value));
+      root.appendChild(svg);
+      root.appendChild(range);
+      charts.appendChild(root);
+      c = { root, line, value, range };
+      chartEls.set(key, c);
+    }
+    return c;
+  }
+
+  function drawCharts(): void {
+    const keys = chartKeys(series);
+    for (const [k, c] of chartEls) if (!keys.includes(k)) { c.root.remove(); chartEls.delete(k); }
+    for (const key of keys) {
+      const s = series[key];
+      const c = chart(key);
+      charts.appendChild(c.root); // keep the order
+      c.line.setAttribute("points", polylinePoints(s, CHART_W, CHART_H));
+      c.root.dataset.points = String(s.x.length);
+      c.value.textContent = s.y.length ? fmt(s.y[s.y.length - 1]) : "";
+      if (s.y.length) {
+        c.range.textContent = `y ${fmt(Math.min(...s.y))} … ${fmt(Math.max(...s.y))}   ` +
+          `step ${s.x[0].toLocaleString("en-US")} … ${s.x[s.x.length - 1].toLocaleString("en-US")}`;
+      }
+    }
+  }
+
+  function watch(name: string | null): void {
+    if (socket) { socket.onclose = null; socket.close(); socket = null; }
+    watched = name;
+    series = {};
+    for (const c of chartEls.values()) c.root.remove();
+    chartEls.clear();
+    charts.dataset.run = name ?? "";
+    if (!name) { chartsTitle.textContent = "Curves: choose a run"; return; }
+    chartsTitle.textContent = `Curves: ${name}`;
+    const ws = new WebSocket(api.wsUrl(`/ws/runs/${encodeURIComponent(name)}/metrics?since=0`));
+    socket = ws;
+    ws.onmessage = (ev) => {
+      let msg: any;
+      try { msg = JSON.parse(ev.data); } catch { return; }
+      if (msg.type === "metrics") {
+        series = reduceMetrics(series, msg);
+        charts.dataset.rows = String(msg.next ?? "");
+        drawCharts();
+      } else if (msg.type === "status") {
+        chartsTitle.textContent = `Curves: ${name} (${msg.status})`;
+        charts.dataset.status = msg.status;
+      }
+    };
+    ws.onclose = () => {
+      if (socket === ws && watched === name) setTimeout(() => { if (watched === name && socket === ws) watch(name); }, 2000);
+    };
+    void showLog(name);
+  }
+
+  async function showLog(name: string): Promise<void> {
+    try {
+      const r = await api.get<{ log_tail: string }>(`/api/runs/${encodeURIComponent(name)}`);
+      logBox.textContent = r.log_tail;
+    } catch { /* a run made elsewhere */ }
+  }
+
+  async function action(method: () => Promise<unknown>, done: string): Promise<void> {
+    try {
+      await method();
+      say(done);
+    } catch (err) {
+      say((err as ApiError).message, true);
+    }
+    await refreshRuns();
+  }
+
+  const rowEls = new Map<string, { tr: HTMLTableRowElement; cells: HTMLElement[]; stop: HTMLButtonElement; resume: HTMLButtonElement }>();
+
+  function runRow(name: string) {
+    let r = rowEls.get(name);
+    if (!r) {
+      const watchBtn = h("button", { "data-testid": `run-watch-${name}`, onclick: () => { watch(name); void refreshRuns(); } }, "Curves");
+      const stop = h("button", {
+        "data-testid": `run-stop-${name}`,
+        onclick: () => action(() => api.post(`/api/runs/${encodeURIComponent(name)}/stop`), `stopping ${name} (it checkpoints first)`),
+      }, "Stop");
+      const resume = h("button", {
+        "data-testid": `run-resume-${name}`,
+        onclick: () => {
+          const steps = stepsInput.value.trim() ? Number(stepsInput.value) : undefined;
+          return action(() => api.post("/api/runs", { name, resume: true, ...(steps ? { steps } : {}) }), `resumed ${name}`)
+            .then(() => watch(name));
+        },
+      }, "Resume");
+      const cells = [0, 1, 2, 3, 4, 5].map(() => h("td"));
+      const tr = h("tr", { "data-testid": `run-row-${name}` }, ...cells, h("td", { class: "actions" }, watchBtn, stop, resume));
+      r = { tr, cells, stop, resume };
+      rowEls.set(name, r);
+    }
+    return r;
+  }
+
+  async function refreshRuns(): Promise<void> {
+    let runs: RunInfo[];
+    try {
+      runs = await api.get<RunInfo[]>("/api/runs");
+    } catch {
+      return;
+    }
+    const names = new Set(runs.map((r) => r.name));
+    for (const [n, r] of rowEls) if (!names.has(n)) { r.tr.remove(); rowEls.delete(n); }
+    for (const r of runs) {
+      const el = runRow(r.name);
+      const step = r.step === null ? "–" : r.steps_total ? `${r.step.toLocaleString("en-US")} / ${r.steps_total.toLocaleString("en-US")}` : r.step.toLocaleString("en-US");
+      const texts = [
+        r.name,
+        r.status + (r.status === "stopped" && r.returncode !== null ? ` (${r.returncode})` : ""),
+        step,
+        r.steps_per_s ? Math.round(r.steps_per_s).toLocaleString("en-US") : "–",
+        r.status === "running" ? formatDuration(r.eta_s) : "–",
+        fmt(r.reward),
+      ];
+      texts.forEach((t, i) => { if (el.cells[i].textContent !== t) el.cells[i].textContent = t; });
+      el.cells[1].className = `st-${r.status}`;
+      el.tr.dataset.status = r.status;
+      el.tr.classList.toggle("watched", r.name === watched);
+      el.stop.disabled = r.status !== "running";
+      el.resume.disabled = r.status === "running" || !r.has_checkpoint;
+      runsBody.appendChild(el.tr);
+    }
+    if (watched) void showLog(watched);
+  }
+
+  startBtn.addEventListener("click", async () => {
+    const name = nameInput.value.trim();
+    if (!name) { say("give the run a name", true); return; }
+    const [kind, value] = [source.value.slice(0, source.value.indexOf(":")), source.value.slice(source.value.indexOf(":") + 1)];
+    if (!value) { say("choose a spec (save one in the Spec tab) or a preset", true); return; }
+    const body: Record<string, unknown> = { name, [kind === "preset" ? "preset" : "spec"]: value };
+    if (stepsInput.value.trim()) body.steps = Number(stepsInput.value);
+    try {
+      await api.post("/api/runs", body);
+      say(`started ${name}`);
+      await refreshRuns();
+      watch(name);
+    } catch (err) {
+      say((err as ApiError).message, true);
+    }
+  });
+
+  let timer: ReturnType<typeof setInterval> | null = null;
+  const visible = () => !el.hidden;
+  const tick = () => { if (visible()) void refreshRuns(); };
+  window.addEventListener("anima-tab", (ev) => {
+    if ((ev as CustomEvent).detail === "training") {
+      void refreshSources();
+      void refreshRuns();
+    }
+  });
+  timer = setInterval(tick, POLL_MS);
+  void timer;
+  void refreshSources().catch((err) => say((err as Error).message, true));
+  void refreshRuns();
+}
