@@ -4,6 +4,7 @@
     python benchmarks/results.py eval  NAME [NAME ...] [--runs DIR] [--out docs/results]
     python benchmarks/results.py plot  NAME [NAME ...] [--runs DIR] [--out docs/results]
     python benchmarks/results.py ship  NAME [NAME ...] [--runs DIR]
+    python benchmarks/results.py report NAME [NAME ...] [--out docs/results]
     python benchmarks/results.py compare NAME [NAME ...] --seeds 3 --steps N [--runs DIR]
 
 ``train`` runs ``anima train presets/NAME.yaml --run-dir RUNS/NAME`` (resuming
@@ -221,11 +222,68 @@ def _eval_one(name: str, run: Path, episodes: int) -> dict | None:
     return json.loads(res.stdout)
 
 
+def _bar(name: str, r: dict):
+    """(what is measured, the measured figure, passes?) for a preset's eval result."""
+    track = {k: v["mae"] for k, v in r["tracking"].items()}
+    gait = r.get("gait") or {}
+    if "sweep" in r and r["sweep"]["label"] == "CoMVelX":
+        w = r["sweep"]["worst_mae"]
+        ok = w <= 0.4 and r["fall_rate"] <= 1 / 3 and r["sweep"]["values"][-1] >= 3.0
+        return "worst speed MAE 0..3 m/s <= 0.4, falls <= 1/3", \
+            f"worst {w:.2f} m/s, mean {r['sweep']['mean_mae']:.2f}, falls {r['fall_rate']:.0%}", ok
+    if name == "squat":
+        w = r["sweep"]["worst_mae"]
+        return "pelvis height MAE <= 0.08 m", f"worst {w:.3f} m, mean {r['sweep']['mean_mae']:.3f}", w <= 0.08
+    if name == "hands":
+        worst = max(track.values())
+        return "hands within 0.10 m", ", ".join(f"{k} {v:.3f} m" for k, v in track.items()), worst <= 0.10
+    if name == "path":
+        v = next(iter(track.values()))
+        return "pelvis within 0.5 m of the moving target", f"{v:.2f} m", v <= 0.5
+    corr = gait.get("contact_correlation")
+    c = "n/a" if corr is None else f"{corr:+.2f}"
+    if name.startswith("biped"):
+        return "L/R contact correlation <= -0.5", c, corr is not None and corr <= -0.5
+    if name.startswith("kangaroo"):
+        return "L/R contact correlation >= +0.5", c, corr is not None and corr >= 0.5
+    if name.startswith("gallop"):
+        lead = gait.get("lead_consistency")
+        return "one foot leads consistently", \
+            f"lead consistency {'n/a' if lead is None else f'{lead:.2f}'}, corr {c}", None
+    if name == "stairs":
+        n = r["stairs"]["steps_climbed_max"]
+        return "at least 5 steps climbed", f"best {n}, mean {r['stairs']['steps_climbed_mean']:.1f}", n >= 5
+    if name == "doors":
+        n = r["doors"]["openings_passed_max"]
+        return "at least 2 openings passed", f"best {n}, mean {r['doors']['openings_passed_mean']:.1f}", n >= 2
+    return "runs forward (no bar)", f"CoMVelX {(r.get('means') or {}).get('CoMVelX') or 0:.2f} m/s", None
+
+
+def cmd_report(args) -> int:
+    """A markdown table of every preset with an eval JSON in OUT."""
+    out = Path(args.out)
+    print("| preset | steps | training wall (cores) | bar | measured | falls | episode s | verdict |")
+    print("| --- | ---: | --- | --- | --- | ---: | ---: | --- |")
+    for name in args.names:
+        path = out / f"{name}.json"
+        if not path.exists():
+            print(f"| {name} | – | not trained yet | | | | | |")
+            continue
+        r = json.loads(path.read_text())
+        what, measured, ok = _bar(name, r)
+        wall = r.get("training_wall_s")
+        wall_s = f"{wall / 60:.0f} min ({r.get('training_cores')})" if wall else "?"
+        verdict = {True: "meets the bar", False: "falls short", None: "see text"}[ok]
+        print(f"| {name} | {r['step']:,} | {wall_s} | {what} | {measured} | "
+              f"{r['fall_rate']:.0%} | {r['mean_episode_seconds']:.1f} | {verdict} |")
+    return 0
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     for cmd, fn in (("train", cmd_train), ("eval", cmd_eval), ("plot", cmd_plot),
-                    ("ship", cmd_ship), ("compare", cmd_compare)):
+                    ("ship", cmd_ship), ("compare", cmd_compare), ("report", cmd_report)):
         q = sub.add_parser(cmd)
         q.add_argument("names", nargs="+")
         q.add_argument("--runs", default=str(ROOT / "runs" / "results"))
