@@ -52,14 +52,19 @@ $(STAMP): pyproject.toml requirements.lock
 	rm -f $(VENV)/.installed-*
 	touch $@
 
-# The main job on the bundled default: check the spec, train a short run with the
-# `fast` settings (about a minute on 2 cores) and evaluate it (until the studio lands).
-DEMO_RUN ?= runs/demo
+# The main job on the bundled default: check it, then open the studio on a workspace
+# with every shipped trained preset (presets/NAME/, copied into its runs/) ready to
+# steer in the Play tab; the URL is printed. With no shipped policy, a short run of
+# the default is trained first (about a minute on 2 cores) so there is one to play.
+DEMO_WS ?= studio-workspace
 demo: install
 	$(BIN)/anima check presets/velocity-run.yaml
-	rm -rf $(DEMO_RUN)
-	$(BIN)/anima train presets/velocity-run.yaml --run-dir $(DEMO_RUN) --steps 300000
-	$(BIN)/anima eval $(DEMO_RUN) --episodes 16 --seconds 10
+	@if ls presets/*/checkpoints/*.ckpt >/dev/null 2>&1; then \
+	  echo "shipped policies:" $$(dirname $$(dirname $$(ls presets/*/checkpoints/*.ckpt)) | xargs -n1 basename | sort -u); \
+	elif [ ! -d $(DEMO_WS)/runs/velocity-run-demo ]; then \
+	  $(BIN)/anima train presets/velocity-run.yaml --run-dir $(DEMO_WS)/runs/velocity-run-demo --steps 300000; \
+	fi
+	$(BIN)/anima studio --workspace $(DEMO_WS)
 
 test: install
 	$(BIN)/python -m pytest

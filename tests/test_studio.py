@@ -601,3 +601,22 @@ def test_check_resolves_files_against_the_given_path(env):
     assert r.status_code == 422 and not (ws / "specs" / "other").exists()  # nothing left behind
     assert client.post("/api/check?path=new/z.yaml", json=spec).status_code == 200
     assert not (ws / "specs" / "new").exists()
+
+
+def test_shipped_trained_presets_are_copied_into_a_new_workspace(tmp_path):
+    from anima.studio.workspace import Workspace, trained_presets
+
+    presets = tmp_path / "presets"
+    presets.mkdir()
+    (presets / "reach.yaml").write_text("# a preset file, not a run\n")
+    make_run(presets / "reach")
+    (presets / "untrained").mkdir()  # a folder without a checkpoint is not a shipped policy
+    assert [p.name for p in trained_presets(presets)] == ["reach"]
+    ws = Workspace(tmp_path / "ws")
+    assert ws.add_trained_presets(presets) == ["reach"]
+    run = tmp_path / "ws" / "runs" / "reach"
+    assert (run / "spec.yaml").read_text() == (presets / "reach" / "spec.yaml").read_text()
+    assert not any(p.name.startswith(".") for p in (tmp_path / "ws" / "runs").iterdir())
+    (run / "mine.txt").write_text("a user's file")
+    assert ws.add_trained_presets(presets) == []  # an existing run is never overwritten
+    assert (run / "mine.txt").exists()

@@ -27,7 +27,8 @@ from anima import spec as spec_lib
 from anima.studio import play as play_lib
 from anima.studio.runs import MetricsReader, Runs, read_rows
 from anima.studio.workspace import (
-    SPEC_SUFFIXES, Invalid, PathRefused, Workspace, check_name, presets_dir, validate_pose)
+    SPEC_SUFFIXES, Invalid, PathRefused, Workspace, check_name, presets_dir, trained_presets,
+    validate_pose)
 
 STATIC = Path(__file__).parent / "static"
 MAX_BODY = 1024 * 1024     # bytes of one request body
@@ -194,8 +195,9 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
     """The studio app over ``workspace``; ``allowed_hosts`` (e.g. 127.0.0.1, localhost):
     the Host names accepted (None: any)."""
     ws = Workspace(workspace)
-    runs = Runs(ws.area("runs"))
     presets = presets_dir()
+    ws.add_trained_presets(presets)  # shipped policies are ready to play in a new workspace
+    runs = Runs(ws.area("runs"))
 
     def preset_path(name: str) -> Path:
         check_name(name, "preset")
@@ -284,7 +286,9 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
     # -- presets ------------------------------------------------------------------
 
     async def presets_list(request):
-        return JSONResponse([{"name": n, "readonly": True} for n in preset_names()])
+        trained = {d.name for d in trained_presets(presets)}
+        return JSONResponse([{"name": n, "readonly": True, "trained": n in trained}
+                             for n in preset_names()])
 
     async def preset_get(request):
         p = preset_path(request.path_params["name"])

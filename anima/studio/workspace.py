@@ -63,6 +63,14 @@ def check_name(name: str, what: str = "name") -> str:
     return name
 
 
+def trained_presets(presets: Path) -> list[Path]:
+    """The presets shipped with trained weights: ``presets/NAME/`` run directories."""
+    if not presets.is_dir():
+        return []
+    return sorted(d for d in presets.iterdir() if d.is_dir() and (d / "spec.yaml").is_file()
+                  and any((d / "checkpoints").glob("*.ckpt")))
+
+
 class Workspace:
     def __init__(self, root: Path | str):
         root = Path(root)
@@ -70,6 +78,25 @@ class Workspace:
         self.root = root.resolve()
         for area in AREAS:
             (self.root / area).mkdir(exist_ok=True)
+
+    def add_trained_presets(self, presets: Path) -> list[str]:
+        """Copy each shipped trained preset into ``runs/NAME`` unless a run of that name
+        exists (so a fresh workspace has policies to play); returns the names copied.
+        A copy (not a link: links out of the workspace are refused) written to a
+        temporary name first, so an interrupted copy never looks like a run."""
+        import shutil
+
+        copied = []
+        for src in trained_presets(presets):
+            dest = self.area("runs") / src.name
+            if dest.exists() or not NAME_RE.fullmatch(src.name):
+                continue
+            tmp = self.area("runs") / f".{src.name}.copying"
+            shutil.rmtree(tmp, ignore_errors=True)
+            shutil.copytree(src, tmp)
+            tmp.rename(dest)
+            copied.append(src.name)
+        return copied
 
     def area(self, area: str) -> Path:
         return self.root / area
