@@ -222,6 +222,22 @@ def _eval_one(name: str, run: Path, episodes: int) -> dict | None:
     return json.loads(res.stdout)
 
 
+def _within(sweep: dict, bar: float) -> str:
+    """The swept values tracked within ``bar``: "k/n values, lo..hi" (the widest run)."""
+    ok = [m <= bar for m in sweep["mae"]]
+    best, cur = (0, -1), None
+    for i, good in enumerate(ok + [False]):
+        if good and cur is None:
+            cur = i
+        if not good and cur is not None:
+            if i - cur > best[1] - best[0] + 1:
+                best = (cur, i - 1)
+            cur = None
+    span = (f"{sweep['values'][best[0]]:g}..{sweep['values'][best[1]]:g}"
+            if best[1] >= best[0] else "none")
+    return f"{sum(ok)}/{len(ok)} values within, widest run {span}"
+
+
 def _bar(name: str, r: dict):
     """(what is measured, the measured figure, passes?) for a preset's eval result."""
     track = {k: v["mae"] for k, v in r["tracking"].items()}
@@ -229,11 +245,12 @@ def _bar(name: str, r: dict):
     if "sweep" in r and r["sweep"]["label"] == "CoMVelX":
         w = r["sweep"]["worst_mae"]
         ok = w <= 0.4 and r["fall_rate"] <= 1 / 3 and r["sweep"]["values"][-1] >= 3.0
-        return "worst speed MAE 0..3 m/s <= 0.4, falls <= 1/3", \
-            f"worst {w:.2f} m/s, mean {r['sweep']['mean_mae']:.2f}, falls {r['fall_rate']:.0%}", ok
+        return "every speed 0..3 m/s within 0.4 m/s MAE, falls <= 1/3", \
+            f"worst {w:.2f} m/s, mean {r['sweep']['mean_mae']:.2f} ({_within(r['sweep'], 0.4)})", ok
     if name == "squat":
         w = r["sweep"]["worst_mae"]
-        return "pelvis height MAE <= 0.08 m", f"worst {w:.3f} m, mean {r['sweep']['mean_mae']:.3f}", w <= 0.08
+        return "pelvis height within 0.08 m over 0.4..1.0 m", \
+            f"mean {r['sweep']['mean_mae']:.3f} m, worst {w:.3f} ({_within(r['sweep'], 0.08)})", w <= 0.08
     if name == "hands":
         worst = max(track.values())
         return "hands within 0.10 m", ", ".join(f"{k} {v:.3f} m" for k, v in track.items()), worst <= 0.10
