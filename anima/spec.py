@@ -521,6 +521,7 @@ class Training(_Model):
     unroll: PositiveInt | None = None
     normalize: Bool | None = None
     init_mean: Annotated[Literal["pose", "zero"], BeforeValidator(_choice("pose", "zero"))] | None = None
+    kl_target: NonNegative | None = None
 
     @field_validator("hidden", mode="after")
     @classmethod

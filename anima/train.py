@@ -139,6 +139,20 @@ def _duration(seconds: float) -> str:
     return f"{s // 3600}h{s // 60 % 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
 
 
+LR_MIN, LR_MAX = 1e-5, 1e-2  # the adaptive schedule's bounds
+
+
+def adapt_lr_scale(cfg: Config, scale: float, kl: float) -> float:
+    """The learning-rate factor after an iteration whose KL was ``kl`` (cfg.kl_target)."""
+    if cfg.kl_target <= 0 or not math.isfinite(kl):
+        return scale
+    if kl > 2.0 * cfg.kl_target:
+        scale /= 1.5
+    elif kl < 0.5 * cfg.kl_target:
+        scale *= 1.5
+    return min(max(scale, LR_MIN / cfg.learning_rate), LR_MAX / cfg.learning_rate)
+
+
 def report_row(stats: Stats, env: Env, step: int, lr: float, wall: float) -> dict:
     """The report's dict: ML-Agents' names and ours (docs/training.md lists them)."""
     m = {k: float(v / max(stats.updates, 1)) for k, v in stats.metrics_sum.items()}
@@ -156,6 +170,7 @@ def report_row(stats: Stats, env: Env, step: int, lr: float, wall: float) -> dic
         "Losses/Policy Loss": m.get("policy_loss"),
         "Losses/Value Loss": m.get("value_loss"),
         "Losses/approx_kl": m.get("approx_kl"),
+        "Losses/kl": m.get("kl"),
         "Losses/clipfrac": m.get("clipfrac"),
         "Losses/explained_variance": m.get("explained_variance"),
         "Losses/grad_norm": m.get("grad_norm"),
@@ -343,13 +358,14 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
     ckpt_every = max(1, round(checkpoint_steps / cfg.buffer_size))
     first_it = start_step // cfg.buffer_size
     step = start_step
+    lr_scale = float(state_dict["run"].get("lr_scale", 1.0)) if state_dict is not None else 1.0
 
     def save():
         pol = policy_lib.Policy(spec, state.params, state.normalizer, cfg.hidden, step)
         extra = {"opt_state": state.opt_state, "key": np.asarray(state.key), "obs": obs,
                  "env": env.get_state(), "stats": stats.state(),
                  "run": {"steps": cfg.steps, "envs": cfg.envs, "seed": cfg.seed,
-                         "config": _config_tree(cfg)}}
+                         "config": _config_tree(cfg), "lr_scale": lr_scale}}
         policy_lib.save(run_dir, pol, extra, keep=keep)
 
     logger = Logger(run_dir, start_step, progress)
@@ -360,14 +376,16 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
             for it in range(first_it, cfg.iterations):
                 if stop.signum is not None or (stop_at is not None and step >= stop_at):
                     break
-                lr = cfg.learning_rate * max(0.0, 1.0 - step / cfg.steps)
+                lr = cfg.learning_rate * lr_scale * max(0.0, 1.0 - step / cfg.steps)
                 t0 = time.perf_counter()
                 obs = collect(learner, env, state, obs, buf, stats)  # T steps of B characters
                 t1 = time.perf_counter()
                 # learn: GAE, epochs × minibatches, normalizer (one jitted call)
                 data = Rollout(last_obs=obs, **buf)
                 state, metrics = learner.update(state, data, np.float32(lr))
-                stats.record_update(jax.device_get(metrics))
+                metrics = jax.device_get(metrics)
+                stats.record_update(metrics)
+                lr_scale = adapt_lr_scale(cfg, lr_scale, float(metrics["kl"]))
                 t2 = time.perf_counter()
                 stats.collect_s += t1 - t0
                 stats.learn_s += t2 - t1

@@ -43,4 +43,5 @@ locks:
 # as many reaches per step of training as 10 s ones; the horizon is short too (a
 # reach takes well under a second: gamma 0.95, as the reaching test of the training issue).
 termination: {head_below: null, ground_contact: false, max_seconds: 3.0}
-training: {preset: fast, gamma: 0.95}
+# kl_target 0: the fixed step size, as this preset was trained (see docs/training.md).
+training: {preset: fast, gamma: 0.95, kl_target: 0.0}

@@ -39,7 +39,9 @@ REACH = {
     ],
     "locks": LOCKED,
     "termination": {"head_below": None, "ground_contact": False, "max_seconds": 2.0},
-    "training": {"preset": "fast", "gamma": 0.95},  # a short-horizon task
+    # a short-horizon task: gamma 0.95, and the fixed step size (kl_target 0) learns it
+    # fastest (0.08 m after 150k decisions, against 0.14 m with fast's kl_target 0.01)
+    "training": {"preset": "fast", "gamma": 0.95, "kl_target": 0.0},
 }
 
 # A tiny learner for the run-directory tests: 8 characters × 8 steps per iteration.
@@ -118,7 +120,7 @@ def test_run_directory_holds_the_snapshot_checkpoints_events_and_metrics(tmp_pat
     assert [r["step"] for r in rows] == [64, 128, 192]
     names = ["Environment/Cumulative Reward", "Environment/Episode Length", "Policy/Entropy",
              "Policy/Learning Rate", "Policy/Value Estimate", "Losses/Policy Loss",
-             "Losses/Value Loss", "Losses/approx_kl", "Losses/clipfrac",
+             "Losses/Value Loss", "Losses/approx_kl", "Losses/kl", "Losses/clipfrac",
              "Losses/explained_variance", "Rewards/LeftHandError",
              "Rewards/LeftHandError/satisfied", "Rewards/RightHandError",
              "Tracking/LeftHand", "Tracking/RightHand", "Perf/steps_per_s", "Perf/collect_s",
@@ -261,3 +263,20 @@ def test_init_mean_pose_starts_the_policy_at_the_initial_pose():
     with pytest.raises(spec_lib.SpecError, match="training.init_mean"):
         spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
                        "training: {init_mean: crouch}\n")
+
+
+def test_adaptive_learning_rate_follows_the_kl_target():
+    from anima.ppo.learner import resolve
+
+    spec = spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
+                          "training: {preset: fast, learning_rate: 0.001}\n")
+    cfg = resolve(spec.training)
+    assert cfg.kl_target == 0.01
+    assert train.adapt_lr_scale(cfg, 1.0, 0.05) == pytest.approx(1 / 1.5)  # too far: smaller
+    assert train.adapt_lr_scale(cfg, 1.0, 0.001) == pytest.approx(1.5)     # too timid: larger
+    assert train.adapt_lr_scale(cfg, 1.0, 0.012) == 1.0                    # on target: kept
+    assert train.adapt_lr_scale(cfg, 9.0, 0.0) == pytest.approx(10.0)      # lr at most 1e-2
+    assert train.adapt_lr_scale(cfg, 0.0101, 1.0) == pytest.approx(0.01)   # lr at least 1e-5
+    off = resolve(spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
+                                 "training: {preset: walker}\n").training)
+    assert off.kl_target == 0.0 and train.adapt_lr_scale(off, 1.0, 5.0) == 1.0

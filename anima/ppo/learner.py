@@ -45,6 +45,10 @@ class Config:
     # at full strength (the last layer's bias), "zero" = mid-range targets at half
     # strength (ML-Agents' Walker)
     init_mean: str = "zero"
+    # adaptive step size (rsl_rl's schedule): after each iteration the learning rate is
+    # divided by 1.5 when the policy's KL divergence from the rollout's exceeded twice
+    # this, multiplied by 1.5 when it stayed under half of it; 0 turns it off
+    kl_target: float = 0.0
 
     @property
     def buffer_size(self) -> int:
@@ -80,7 +84,7 @@ WALKER = dict(steps=30_000_000, envs=256, seed=0, hidden=(512, 512, 512), learni
 # larger step size and a shorter horizon (γ 0.97: about 0.8 s at 40 Hz).
 FAST = dict(steps=2_000_000, envs=64, seed=0, hidden=(256, 256), learning_rate=1e-3,
             entropy_coef=0.0, clip_epsilon=0.2, gae_lambda=0.95, gamma=0.97,
-            batch_size=256, unroll=32, epochs=4, normalize=True)
+            batch_size=256, unroll=32, epochs=4, normalize=True, kl_target=0.01)
 
 PRESETS = {"walker": WALKER, "fast": FAST}
 
@@ -102,7 +106,7 @@ def resolve(training, steps: int | None = None, envs: int | None = None,
     cfg = Config(unroll=int(unroll), **{k: merged[k] for k in (
         "steps", "envs", "seed", "learning_rate", "entropy_coef", "clip_epsilon", "gae_lambda",
         "gamma", "batch_size", "epochs", "normalize")}, hidden=tuple(merged["hidden"]),
-        init_mean=merged.get("init_mean", "zero"))
+        init_mean=merged.get("init_mean", "zero"), kl_target=float(merged.get("kl_target", 0.0)))
     if cfg.batch_size > cfg.buffer_size:
         raise UsageError(f"training.batch_size ({cfg.batch_size}) must be at most the buffer "
                          f"(envs × unroll = {cfg.envs} × {cfg.unroll} = {cfg.buffer_size})")
@@ -225,9 +229,16 @@ class Learner:
             perm = jax.random.permutation(k, batch.obs.shape[0])[:n_mb * mb].reshape(n_mb, mb)
             return jax.lax.scan(minibatch_step, carry, perm)
 
-        (params, opt_state), metrics = jax.lax.scan(
+        (new_params, opt_state), metrics = jax.lax.scan(
             epoch_step, (params, state.opt_state), jax.random.split(k_epochs, cfg.epochs))
         metrics = jax.tree.map(jnp.mean, metrics)
+        # KL(rollout policy || updated policy) of the diagonal Gaussians, mean over the buffer
+        obs_n = networks.normalize(norm, batch.obs)
+        m0, s0 = self.policy_apply(params, obs_n)
+        m1, s1 = self.policy_apply(new_params, obs_n)
+        kl = s1 - s0 + (jnp.exp(2 * s0) + (m0 - m1) ** 2) / (2 * jnp.exp(2 * s1)) - 0.5
+        metrics["kl"] = jnp.sum(jnp.sum(kl, -1) * batch.mask) / jnp.maximum(batch.mask.sum(), 1.0)
+        params = new_params
         metrics["value_estimate"] = jnp.sum(value * mask) / jnp.maximum(mask.sum(), 1.0)
         metrics["explained_variance"] = losses.explained_variance(value, target, mask)
         if cfg.normalize:
