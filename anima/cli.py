@@ -74,6 +74,12 @@ def check_report(spec) -> dict:
 
 def cmd_check(args) -> int:
     spec = _load_spec(args.spec)
+    if (getattr(args, "backend", None) or spec.physics.backend) == "mjx":
+        from anima.physics import mjx
+
+        problems = mjx.spec_problems(spec)
+        if problems:
+            raise UsageError(f"{args.spec}: physics.backend mjx: {problems[0]}")
     report = check_report(spec)
     if args.json:
         print(json.dumps(report, indent=2))
@@ -166,6 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="validate a spec and show what it defines")
     p.add_argument("spec")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--backend", choices=("cpu", "mjx"), default=None,
+                   help="also check that this backend can simulate the spec "
+                        "(default: the spec's physics.backend)")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("bench", help="measure physics and environment throughput")
@@ -184,6 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--envs", type=_positive_int, default=None)
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--resume", action="store_true")
+    p.add_argument("--backend", choices=("cpu", "mjx"), default=None,
+                   help="physics backend (default: the spec's physics.backend)")
     p.set_defaults(func=_delegate("train"))
 
     p = sub.add_parser("eval", help="evaluate a trained run (deterministic policy)")

@@ -226,10 +226,12 @@ class Env:
     """``nsim`` simulations of ``spec`` on the CPU backend (mujoco.batch)."""
 
     def __init__(self, spec, nsim: int = 64, seed: int = 0, nthread: int = 0,
-                 record: tuple[str, ...] = ()):
+                 record: tuple[str, ...] = (), backend: str = "cpu"):
         """``record``: registry labels measured after every step into
         ``info["recorded"]`` (columns :attr:`record_names`: a position label gives
-        three, ``Label.x`` / ``.y`` / ``.z``), for metrics beyond the rewards."""
+        three, ``Label.x`` / ``.y`` / ``.z``), for metrics beyond the rewards.
+        ``backend``: "cpu" (mujoco.batch) or "mjx" (:mod:`anima.physics.mjx`; the
+        spec's ``physics.backend`` picks the training backend, see anima.train)."""
         unknown = [n for n in record if n not in info_lib.REGISTRY]
         if unknown:
             raise KeyError(f"unknown labels to record: {', '.join(unknown)}")
@@ -242,7 +244,11 @@ class Env:
         self.model, self.layout = model, lay
         self.substeps = int(round(spec.physics.ctrl_dt / spec.physics.sim_dt))
         self.ctrl_dt = spec.physics.ctrl_dt
-        self.backend = CpuBackend(model, lay, nsim, self.substeps, nthread=nthread)
+        if backend == "mjx":
+            from anima.physics.mjx import MjxBackend
+            self.backend = MjxBackend(model, lay, nsim, self.substeps)
+        else:
+            self.backend = CpuBackend(model, lay, nsim, self.substeps, nthread=nthread)
         terms = spec.reward_terms()  # manual terms first, then one auto term per item, in order
         allowed = set(spec.termination.allowed_contacts)
         self.static = Static(

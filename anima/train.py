@@ -320,6 +320,9 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
         except checkpoint.CheckpointError as err:
             raise UsageError(str(err)) from None
         run = state_dict["run"]
+        if "device" in state_dict["env"]:
+            raise UsageError(f"{run_dir} was trained on the mjx backend: resume it with "
+                             "--backend mjx")
         for name, given in (("envs", envs), ("seed", seed)):
             if given is not None and given != int(run[name]):
                 raise UsageError(f"--{name} {given} differs from the run's {int(run[name])}; "

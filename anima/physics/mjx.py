@@ -1,0 +1,352 @@
+"""The MJX backend: the same simulations as :mod:`anima.physics.cpu`, in JAX.
+
+MuJoCo's MJX (``mujoco.mjx``, the JAX implementation) steps a batch of
+simulations as one ``jax.vmap`` over ``mjx.step``, on whatever device JAX runs
+on (a GPU when there is one, the CPU otherwise). This module has two layers:
+
+- :class:`Physics`: pure, jittable functions over a batched ``mjx.Data``
+  (``init``, ``reset``, ``step``, ``raw``). The on-device training path
+  (:mod:`anima.ppo.device`) calls them inside one ``lax.scan`` with the
+  environment's array code, so nothing goes back to the host per step.
+- :class:`MjxBackend`: the :class:`anima.physics.Backend` protocol on top of
+  them (numpy in, numpy out), so that :class:`anima.env.Env` runs unchanged on
+  MJX (parity tests, ``anima eval`` of an MJX spec).
+
+Semantics are the CPU backend's: per control step the PD targets go into
+``ctrl`` and each simulation's torque limits, ``strength * torque_limit``, into
+its own ``actuator_forcerange`` (the model field is vmapped with ``in_axes`` 0,
+everything else shared); then ``substeps`` calls of ``mjx.step`` and the
+position and velocity stages at the new state (kinematics, contacts,
+sensors), so that the arrays describe the state the policy sees next. A reset
+row is replaced by a fresh ``mjx.Data`` (time 0, zero controls, no warm start,
+no applied forces) with the given qpos/qvel. Divergence is a non-finite or
+out-of-range qpos/qvel (MJX keeps no warning counters); the caller resets it.
+
+What MJX lacks and how it is handled:
+
+- Contact sensors with *body* semantics (the Walker's "does body b touch the
+  world" sensors) are not implemented in MJX. The model handed to MJX has them
+  replaced by 1-dimensional clock sensors (same addresses), and :class:`Physics`
+  writes the value itself after each step: the number of active contacts
+  (``dist < includemargin``) between a geom of the body and a geom of the
+  reference body, as MuJoCo's ``found`` field.
+- Anything else MJX cannot simulate (a geom pair without a collision function,
+  fluid drag with implicitfast, flex, ...) is found by :func:`unsupported`,
+  which ``anima check`` runs for ``physics.backend: mjx`` specs, so the spec is
+  refused at check time rather than mid-training.
+
+Precision: MJX runs in float32 (JAX's default; x64 is not enabled), the CPU
+backend in float64. Trajectories agree closely for a second of PD-held
+actions (tests/test_mjx.py) and drift apart, as any two integrators of a
+contact-rich system, over longer horizons.
+"""
+
+from __future__ import annotations
+
+import copy
+import logging
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+
+from anima.physics import RawState
+from anima.physics.cpu import QPOS_MAX, QVEL_MAX
+from anima.physics.model import Layout
+
+CONTACT_EPS = 1e-6  # m; float32 rounding of a geom resting exactly on another
+
+
+def _load_mjx():
+    """``mujoco.mjx``, importing it quietly (it logs that the optional Warp
+    implementation is missing, which the JAX implementation does not need)."""
+    logger = logging.getLogger()
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
+    try:
+        from mujoco import mjx
+    finally:
+        logger.setLevel(level)
+    return mjx
+
+
+def import_error() -> str | None:
+    """Why MJX cannot be used here (one line), or None when it can."""
+    try:
+        _load_mjx()
+    except ImportError as err:
+        return (f"MJX is not installed ({err}); install the package with its mjx extra: "
+                "pip install -e '.[mjx]'")
+    return None
+
+
+def mjx_model(model: mujoco.MjModel) -> tuple[mujoco.MjModel, dict[str, np.ndarray]]:
+    """A copy of ``model`` that MJX accepts, and the contact sensors to emulate.
+
+    Contact sensors between two bodies (the only kind :func:`anima.physics.model.build`
+    makes) become clock sensors of the same size and address; their values are
+    computed by :class:`Physics`. Returns (model copy, {"adr", "body", "ref"}).
+    """
+    m = copy.deepcopy(model)
+    contact = np.flatnonzero(m.sensor_type == mujoco.mjtSensor.mjSENS_CONTACT)
+    body = mujoco.mjtObj.mjOBJ_BODY
+    for s in contact:
+        if (m.sensor_objtype[s] != body or m.sensor_reftype[s] != body or m.sensor_dim[s] != 1
+                or m.sensor_intprm[s, 0] != 1):
+            raise NotImplementedError(
+                f"contact sensor {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SENSOR, s)!r}: the MJX "
+                "backend emulates only body-to-body contact sensors reporting 'found'")
+    table = {"adr": m.sensor_adr[contact].astype(np.int32),
+             "body": m.sensor_objid[contact].astype(np.int32),
+             "ref": m.sensor_refid[contact].astype(np.int32)}
+    m.sensor_type[contact] = mujoco.mjtSensor.mjSENS_CLOCK
+    m.sensor_objtype[contact] = mujoco.mjtObj.mjOBJ_UNKNOWN
+    m.sensor_reftype[contact] = mujoco.mjtObj.mjOBJ_UNKNOWN
+    m.sensor_objid[contact] = -1
+    m.sensor_refid[contact] = -1
+    return m, table
+
+
+def unsupported(model: mujoco.MjModel) -> list[str]:
+    """What in ``model`` the MJX backend cannot simulate (one line each; empty: all)."""
+    why = import_error()
+    if why:
+        return [why]
+    mjx = _load_mjx()
+    try:
+        m, _ = mjx_model(model)
+        mjx.put_model(m)
+    except NotImplementedError as err:
+        return [f"MJX does not implement a feature this scene uses: {err}"]
+    return []
+
+
+def spec_problems(spec) -> list[str]:
+    """What in ``spec`` (its character, scene and locks as compiled) the MJX backend
+    cannot simulate; ``anima check`` and ``anima train`` refuse such a spec for MJX."""
+    from anima.physics.model import build
+
+    model, _ = build(spec.character_desc, scene=spec.scene.type, scene_options=spec.scene.options,
+                     pose_deg=spec.initial_pose, locks=spec.locks, sim_dt=spec.physics.sim_dt)
+    return unsupported(model)
+
+
+class Physics:
+    """Pure functions over a batch of ``mjx.Data`` (leading axis: simulation).
+
+    Every method is traceable: jit it, or call it inside a jitted scan.
+    """
+
+    def __init__(self, model: mujoco.MjModel, layout: Layout, substeps: int):
+        if substeps < 1:
+            raise ValueError(f"substeps must be >= 1 (got {substeps})")
+        mjx = _load_mjx()
+        self.mjx = mjx
+        self.layout = layout
+        self.substeps = int(substeps)
+        m, self._contacts = mjx_model(model)
+        self.model = m
+        self.mx = mjx.put_model(m)
+        self._geom_body = jnp.asarray(m.geom_bodyid, jnp.int32)
+        self._act = np.asarray(layout.actuator_ids)
+        self._dof_joint = np.asarray(layout.dof_joint)
+        self._dof_limit = jnp.asarray(np.asarray(layout.torque_limit, float)[self._dof_joint],
+                                      jnp.float32)
+        # in_axes of the model: shared, but for each simulation's torque limits
+        self._axes = jax.tree.map(lambda _: None, self.mx).tree_replace({"actuator_forcerange": 0})
+        self._template = mjx.make_data(self.mx)
+        integ = mujoco.mjtIntegrator
+        self._implicit = m.opt.integrator == integ.mjINT_IMPLICITFAST
+        acc_sensors = (m.sensor_needstage == mujoco.mjtStage.mjSTAGE_ACC).any()
+        self._split = m.opt.integrator in (integ.mjINT_EULER, integ.mjINT_IMPLICITFAST) and not acc_sensors
+
+    # -- the stages -------------------------------------------------------------
+
+    def _contact_sensors(self, d):
+        """Write the emulated contact sensors of one simulation's Data."""
+        t = self._contacts
+        if t["adr"].size == 0:
+            return d
+        con = d._impl.contact
+        if con.dist.size == 0:
+            return d.replace(sensordata=d.sensordata.at[t["adr"]].set(0.0))
+        # active contacts, as MuJoCo's (dist < margin) but for float32 rounding: a body
+        # placed exactly on the ground (the initial state) is not touching it yet
+        active = (con.dist - con.includemargin) < -CONTACT_EPS  # [ncon]
+        b1 = self._geom_body[con.geom[:, 0]]
+        b2 = self._geom_body[con.geom[:, 1]]
+        body, ref = jnp.asarray(t["body"])[:, None], jnp.asarray(t["ref"])[:, None]
+        match = ((b1[None] == body) & (b2[None] == ref)) | ((b2[None] == body) & (b1[None] == ref))
+        found = (match & active[None]).sum(-1).astype(d.sensordata.dtype)  # [nsensor]
+        return d.replace(sensordata=d.sensordata.at[t["adr"]].set(found))
+
+    def _derived(self, m, d):
+        """The position and velocity stages (and their sensors) at the current state:
+        what ``mj_forward`` to mjSTAGE_VEL computes on the CPU backend (the emulated
+        contact sensors are written once per control step, after it)."""
+        mjx = self.mjx
+        d = mjx.fwd_position(m, d)
+        d = mjx.sensor_pos(m, d)
+        d = mjx.fwd_velocity(m, d)
+        return mjx.sensor_vel(m, d)
+
+    def _substep(self, m, d):
+        """One ``mj_step`` from a state whose position and velocity stages are done
+        (as after :meth:`_derived`), ending with them done at the new state: the
+        stages of ``mjx.step`` in a different cut, so that a control step costs
+        ``substeps`` physics steps and no extra forward pass."""
+        mjx = self.mjx
+        if not self._split:
+            return self._derived(m, mjx.step(m, d))
+        d = mjx.fwd_actuation(m, d)
+        d = mjx.fwd_acceleration(m, d)
+        if d._impl.efc_J.size:
+            d = mjx.solve(m, d)
+        else:
+            d = d.replace(qacc=d.qacc_smooth)
+        d = mjx.implicit(m, d) if self._implicit else mjx.euler(m, d)
+        return self._derived(m, d)
+
+    def _fresh(self, qpos, qvel):
+        """[B] fresh Data rows at (qpos, qvel), derived fields not yet computed."""
+        n = qpos.shape[0]
+        d = jax.tree.map(lambda x: jnp.broadcast_to(x, (n,) + x.shape), self._template)
+        return d.replace(qpos=jnp.asarray(qpos, d.qpos.dtype), qvel=jnp.asarray(qvel, d.qvel.dtype))
+
+    def _forward_all(self, d):
+        one = lambda m, d: self._contact_sensors(self._derived(m, d))  # noqa: E731
+        return jax.vmap(one, in_axes=(None, 0))(self.mx, d)
+
+    # -- the interface ------------------------------------------------------------
+
+    def init(self, nsim: int, qpos=None, qvel=None):
+        """``nsim`` simulations at (qpos, qvel) [nsim, nq], [nsim, nv] (default: the
+        layout's initial state), derived fields computed."""
+        lay = self.layout
+        qpos = jnp.broadcast_to(jnp.asarray(lay.qpos0 if qpos is None else qpos, jnp.float32),
+                                (nsim, lay.nq))
+        qvel = jnp.broadcast_to(jnp.asarray(lay.qvel0 if qvel is None else qvel, jnp.float32),
+                                (nsim, lay.nv))
+        return self._forward_all(self._fresh(qpos, qvel))
+
+    def blank(self, nsim: int):
+        """``nsim`` fresh rows whose derived fields are not computed: a batch to
+        :meth:`reset` in full before use (one compiled function less than :meth:`init`)."""
+        lay = self.layout
+        return self._fresh(jnp.zeros((nsim, lay.nq), jnp.float32), jnp.zeros((nsim, lay.nv), jnp.float32))
+
+    def reset(self, d, mask, qpos, qvel):
+        """Rows where ``mask`` [B] restart from (qpos, qvel) [B, nq], [B, nv] (other rows'
+        values ignored) with time 0, zero controls, no warm start; derived fields
+        recomputed. A batch without resets costs nothing."""
+        def do(d):
+            fresh = self._fresh(qpos, qvel)
+            pick = lambda a, b: jnp.where(mask.reshape((-1,) + (1,) * (a.ndim - 1)), a, b)  # noqa: E731
+            return self._forward_all(jax.tree.map(pick, fresh, d))
+        return jax.lax.cond(jnp.any(mask), do, lambda d: d, d)
+
+    def step(self, d, targets, strength):
+        """One control step: PD targets [B, ND] rad, strengths [B, NJ] in [0, 1].
+        Returns (data, diverged [B] bool)."""
+        n = targets.shape[0]
+        ctrl = d.ctrl.at[:, self._act].set(jnp.asarray(targets, d.ctrl.dtype))
+        s = jnp.clip(jnp.asarray(strength, jnp.float32), 0.0, 1.0)[:, self._dof_joint] * self._dof_limit
+        fr = jnp.broadcast_to(self.mx.actuator_forcerange, (n,) + self.mx.actuator_forcerange.shape)
+        fr = fr.at[:, self._act, 0].set(-s).at[:, self._act, 1].set(s)
+        m = self.mx.tree_replace({"actuator_forcerange": fr})
+
+        def one(m, d):
+            d = jax.lax.fori_loop(0, self.substeps, lambda _, d: self._substep(m, d), d)
+            return self._contact_sensors(d)
+
+        d = jax.vmap(one, in_axes=(self._axes, 0))(m, d.replace(ctrl=ctrl))
+        ok = (jnp.abs(d.qpos).max(-1) <= QPOS_MAX) & (jnp.abs(d.qvel).max(-1) <= QVEL_MAX)
+        return d, ~ok  # NaN compares false: diverged
+
+    @staticmethod
+    def raw(d) -> RawState:
+        """The state arrays (jax, float32) as the CPU backend's RawState."""
+        return RawState(qpos=d.qpos, qvel=d.qvel, xpos=d.xpos, xquat=d.xquat, xipos=d.xipos,
+                        cvel=d.cvel, subtree_com=d.subtree_com, sensordata=d.sensordata,
+                        actuator_force=d.actuator_force, time=d.time)
+
+
+def _settle_dtypes(data, step):
+    """``data`` cast leaf by leaf to the dtypes ``step`` returns and committed to the
+    device, so that jitted functions compile once for it and for their outputs."""
+    shapes = jax.eval_shape(step, data)
+    data = jax.tree.map(lambda x, s: jnp.asarray(x, s.dtype), data, shapes)
+    return jax.device_put(data, jax.devices()[0])  # committed, as jitted outputs are
+
+
+class MjxBackend:
+    """The :class:`anima.physics.Backend` protocol on MJX: ``nsim`` simulations of
+    ``model``, ``substeps`` physics steps per control step, on JAX's default device.
+
+    Host-facing (numpy in and out, one device round trip per call); the
+    jitted training path uses :class:`Physics` directly.
+    """
+
+    nthread = 1  # for reports that print the CPU backend's thread count
+
+    def __init__(self, model: mujoco.MjModel, layout: Layout, nsim: int, substeps: int, **_: Any):
+        if nsim < 1:
+            raise ValueError(f"nsim must be >= 1 (got {nsim})")
+        self.model = model
+        self.layout = layout
+        self.nsim = int(nsim)
+        self.substeps = int(substeps)
+        self.physics = p = Physics(model, layout, substeps)
+        nd, nj = self._act_shape = (len(layout.actuator_ids), len(layout.torque_limit))
+        self._step = jax.jit(p.step)
+        self._reset = jax.jit(p.reset)
+        probe = (jnp.zeros((self.nsim, nd), jnp.float32), jnp.ones((self.nsim, nj), jnp.float32))
+        self.data = _settle_dtypes(p.blank(self.nsim), lambda d: p.step(d, *probe)[0])
+        self._raw = None
+        self.reset(np.arange(self.nsim), np.broadcast_to(layout.qpos0, (self.nsim, layout.nq)),
+                   np.broadcast_to(layout.qvel0, (self.nsim, layout.nv)))
+
+    def reset(self, ids, qpos, qvel) -> None:
+        ids = np.asarray(ids, dtype=np.int64).reshape(-1)
+        if ids.size == 0:
+            return
+        if np.unique(ids).size != ids.size:
+            raise ValueError("reset ids must be unique")
+        lay = self.layout
+        mask = np.zeros(self.nsim, bool)
+        mask[ids] = True
+        full_q = np.zeros((self.nsim, lay.nq), np.float32)
+        full_v = np.zeros((self.nsim, lay.nv), np.float32)
+        full_q[ids] = np.asarray(qpos, float).reshape(ids.size, lay.nq)
+        full_v[ids] = np.asarray(qvel, float).reshape(ids.size, lay.nv)
+        self.data = self._reset(self.data, mask, full_q, full_v)
+        self._raw = None
+
+    def step(self, targets, strength) -> np.ndarray:
+        targets = np.asarray(targets, np.float32)
+        strength = np.asarray(strength, np.float32)
+        nd, nj = self._act_shape
+        if targets.shape != (self.nsim, nd):
+            raise ValueError(f"targets must have shape {(self.nsim, nd)}, got {targets.shape}")
+        if strength.shape != (self.nsim, nj):
+            raise ValueError(f"strength must have shape {(self.nsim, nj)}, got {strength.shape}")
+        self.data, diverged = self._step(self.data, targets, strength)
+        self._raw = None
+        return np.asarray(diverged)
+
+    def raw(self, copy: bool = False) -> RawState:
+        """The state arrays as numpy float32 copies (valid until the next step or reset)."""
+        if self._raw is None:
+            self._raw = RawState(*(np.asarray(a) for a in Physics.raw(self.data)))
+        return self._raw
+
+    def get_data(self, sim: int) -> mujoco.MjData:
+        """Simulation ``sim`` as an MjData (with mj_forward run), to render it."""
+        d = mujoco.MjData(self.model)
+        d.qpos[:] = np.asarray(self.data.qpos[sim], float)
+        d.qvel[:] = np.asarray(self.data.qvel[sim], float)
+        d.time = float(self.data.time[sim])
+        mujoco.mj_forward(self.model, d)
+        return d
