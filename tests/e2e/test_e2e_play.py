@@ -64,6 +64,7 @@ rewards: [{label: HeadHeightRelFeet, objective: maximize, tol_min: 0, tol_max: 1
 """
 
 MIN_FPS = 30.0
+SHIPPED = "hands"  # presets/hands/: a trained two-hand reaching policy
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -71,6 +72,9 @@ def reach_training(studio, tmp_path_factory):
     """`anima train` of the reaching task into the studio's runs/, started when this module
     starts so that it trains while the tests that do not need it run; stopped at the end.
     (The spec file stays outside the workspace: other modules' tests list its specs.)"""
+    if any((studio.workspace / "runs" / SHIPPED / "checkpoints").glob("*.ckpt")):
+        yield None  # the shipped presets/hands policy, copied in by the studio: no training
+        return
     spec = tmp_path_factory.mktemp("reach") / "reach.yaml"
     spec.write_text(REACH_YAML)
     run = studio.workspace / "runs" / "reach"
@@ -93,8 +97,11 @@ def reach_training(studio, tmp_path_factory):
 
 
 @pytest.fixture
-def reach_run(reach_training):
-    """The trained reaching run's name (waits for the training)."""
+def reach_run(reach_training, studio):
+    """The trained reaching run's name: the shipped hands preset (presets/hands/, which
+    a new workspace gets in runs/), else the reaching task trained above (waits)."""
+    if any((studio.workspace / "runs" / SHIPPED / "checkpoints").glob("*.ckpt")):
+        return SHIPPED
     if reach_training is not None:
         try:
             rc = reach_training.wait(timeout=600)

@@ -24,3 +24,17 @@ describe("SliderModel", () => {
     expect(m.follows(1e6, true)).toBe(false);
   });
 });
+
+describe("SliderModel on a step grid", () => {
+  it("widens in whole steps from min, so min and max stay on the grid", () => {
+    const m = new SliderModel(1.14, 1.74, 0.002);
+    expect(m.include(0.87)).toBe(true);
+    const k = (1.14 - m.lo) / 0.002;
+    expect(Math.abs(k - Math.round(k))).toBeLessThan(1e-6);
+    expect(m.lo).toBeLessThanOrEqual(0.87);
+    expect(m.include(2.0)).toBe(true);
+    const j = (m.hi - 1.14) / 0.002;
+    expect(Math.abs(j - Math.round(j))).toBeLessThan(1e-6);
+    expect(m.hi).toBeGreaterThanOrEqual(2.0);
+  });
+});

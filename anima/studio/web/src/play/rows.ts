@@ -10,7 +10,9 @@ export class SliderModel {
   hi: number;
   private touched = -Infinity;
 
-  constructor(readonly min: number, readonly max: number) {
+  /** ``step``: the slider's step; a widened range keeps its ends on the grid of
+   * ``min + k * step``, so the item's own min and max stay reachable values. */
+  constructor(readonly min: number, readonly max: number, readonly step = 0) {
     this.lo = Math.min(min, max);
     this.hi = Math.max(min, max);
     if (this.hi - this.lo < 1e-9) {
@@ -19,17 +21,23 @@ export class SliderModel {
     }
   }
 
+  private snap(v: number, up: boolean): number {
+    if (!(this.step > 0)) return v;
+    const k = (v - this.min) / this.step;
+    return this.min + (up ? Math.ceil(k - 1e-9) : Math.floor(k + 1e-9)) * this.step;
+  }
+
   /** Widen the range to include ``v`` (with a tenth of the span to spare); true if it changed. */
   include(v: number | null): boolean {
     if (v === null || !Number.isFinite(v)) return false;
     const pad = 0.1 * (this.hi - this.lo);
     let changed = false;
     if (v < this.lo) {
-      this.lo = v - pad;
+      this.lo = this.snap(v - pad, false);
       changed = true;
     }
     if (v > this.hi) {
-      this.hi = v + pad;
+      this.hi = this.snap(v + pad, true);
       changed = true;
     }
     return changed;

@@ -305,7 +305,7 @@ export class PlayView {
       panel.el.appendChild(h("div", { class: "play-row play-row-head" }, h("span"), h("span"),
         h("span", { class: "play-num" }, "target"), h("span", { class: "play-num" }, "now")));
       for (const ch of channelsOf(item)) {
-        const model = new SliderModel(ch.min, ch.max);
+        const model = new SliderModel(ch.min, ch.max, sliderStep(ch.min, ch.max));
         const input = h("input", { type: "range", "data-testid": `slider-${ch.channel}`, "aria-label": `${ch.channel} target`,
           min: model.lo, max: model.hi, step: sliderStep(ch.min, ch.max) });
         input.value = String((model.lo + model.hi) / 2);
