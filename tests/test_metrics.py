@@ -142,3 +142,25 @@ def test_results_script_plots_a_runs_curves(tmp_path):
     assert results.main(["plot", "tiny", "--runs", str(runs), "--out", str(tmp_path)]) == 0
     png = (tmp_path / "tiny.png").read_bytes()
     assert png.startswith(b"\x89PNG") and len(png) > 5000
+
+
+def test_episode_metrics_read_the_stairs_and_doors_scenes():
+    n = 40
+    stairs = spec_lib.loads("scene: {type: stairs, step_height: 0.1}\n"
+                            "rewards: [{label: CoMVelX, objective: maximize, tol_min: 0, "
+                            "tol_max: 2, priority: 0.4}]\n")
+    assert {"LeftFoot", "RightFoot"} <= set(metrics.gait_labels(stairs))
+    rise = np.linspace(0.08, 0.38, n)  # both feet 0.3 m up: three steps
+    trace = {"LeftFootContact": square(n, 10), "RightFootContact": square(n, 10, shift=5),
+             "LeftFoot.z": rise, "RightFoot.z": rise + 0.05}
+    trace.update({k: np.zeros(n) for k in metrics.MEAN_LABELS})
+    assert metrics.episode_metrics(trace, stairs, 0.025)["steps_climbed"] == 3
+    doors = spec_lib.loads("scene: {type: doors}\n"
+                           "rewards: [{label: CoMVelX, objective: maximize, tol_min: 0, "
+                           "tol_max: 2, priority: 0.4}]\n")
+    x = np.linspace(0, 8, n)  # the default walls stand at x = 3, 7, 11
+    trace.update({"Pelvis.x": x, "Pelvis.y": np.zeros(n), "Pelvis.z": np.ones(n)})
+    row = metrics.episode_metrics(trace, doors, 0.025)
+    assert row["openings_passed"] == 2 and "steps_climbed" not in row
+    assert metrics.summarize([row])["doors"] == {"openings_passed_mean": 2.0,
+                                                 "openings_passed_max": 2}
