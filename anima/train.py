@@ -153,6 +153,17 @@ def adapt_lr_scale(cfg: Config, scale: float, kl: float) -> float:
     return min(max(scale, LR_MIN / cfg.learning_rate), LR_MAX / cfg.learning_rate)
 
 
+def finish(cfg: Config, step: int, stop, save: Callable[[], None],
+           progress: Callable[[str], None]) -> bool:
+    """After the iterations: checkpoint and say so if the run stopped early; True then."""
+    stopped = step < cfg.iterations * cfg.buffer_size
+    if stopped:
+        save()
+        why = signal.Signals(stop.signum).name if stop.signum else "stop_at"
+        progress(f"stopped ({why}) at step {step:,}; checkpoint written, continue with --resume")
+    return stopped
+
+
 def report_row(stats: Stats, env: Env, step: int, lr: float, wall: float) -> dict:
     """The report's dict: ML-Agents' names and ours (docs/training.md lists them)."""
     m = {k: float(v / max(stats.updates, 1)) for k, v in stats.metrics_sum.items()}
@@ -400,12 +411,7 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
                     stats.clear()
                 if (it + 1) % ckpt_every == 0 or last:
                     save()
-            stopped = step < cfg.iterations * cfg.buffer_size
-            if stopped:
-                save()
-                why = signal.Signals(stop.signum).name if stop.signum else "stop_at"
-                progress(f"stopped ({why}) at step {step:,}; checkpoint written, "
-                         f"continue with --resume")
+            stopped = finish(cfg, step, stop, save, progress)
     finally:
         logger.close()
         env.close()

@@ -24,7 +24,6 @@ drawn from JAX's PRNG (not numpy's), and the physics is float32.
 from __future__ import annotations
 
 import functools
-import signal
 import time
 from pathlib import Path
 from typing import Callable, NamedTuple
@@ -323,12 +322,7 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
                     stats.clear()
                 if (it + 1) % ckpt_every == 0 or last:
                     save()
-            stopped = step < cfg.iterations * cfg.buffer_size
-            if stopped:
-                save()
-                why = signal.Signals(stop.signum).name if stop.signum else "stop_at"
-                progress(f"stopped ({why}) at step {step:,}; checkpoint written, "
-                         f"continue with --resume")
+            stopped = train_lib.finish(cfg, step, stop, save, progress)
     finally:
         logger.close()
         host_env.close()
