@@ -38,7 +38,7 @@ import numpy as np
 GAIT_LABELS = ("LeftFootContact", "RightFootContact")
 # scalars whose mean over the settled steps eval reports under "means" (the seed's
 # claims: antisymmetry calms the arms, locks steady the run)
-MEAN_LABELS = ("ArmAngVelSumMag", "AngVelSumMag", "CoMVelX", "TorsoUpright")
+MEAN_LABELS = ("ArmAngVelSumMag", "AngVelSumMag", "CoMVelX", "TorsoUpright", "HeadHeightRelFeet")
 PAIR_WINDOW_S = 0.5
 
 

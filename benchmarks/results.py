@@ -18,7 +18,10 @@ newest checkpoint, spec and metrics into ``presets/NAME/`` (a run directory
 ``anima play`` and the studio open without training). ``compare`` trains each
 preset with seeds 0..K-1 for the same steps (RUNS/compare/NAME-sK, resumed when
 interrupted), evaluates each like ``eval`` and writes OUT/compare-NAME1-NAME2.json
-with every run's numbers and the per-preset mean and spread.
+with every run's numbers and the per-preset mean and spread (each run's eval is
+cached in its eval.json; ``--only-seed K`` trains and evaluates one seed and writes
+no table, so that two workers can fill the runs in parallel). NAME is a preset, or
+a head-to-head variant in benchmarks/variants/NAME.yaml.
 """
 
 from __future__ import annotations
@@ -35,11 +38,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 ANIMA = [sys.executable, "-m", "anima.cli"]
 
+def spec_path(name: str) -> Path:
+    """presets/NAME.yaml, or benchmarks/variants/NAME.yaml for a head-to-head variant."""
+    preset = ROOT / "presets" / f"{name}.yaml"
+    variant = ROOT / "benchmarks" / "variants" / f"{name}.yaml"
+    return variant if variant.exists() and not preset.exists() else preset
+
+
 def sweep_label(name: str) -> str | None:
     """The preset's first steered scalar with a fixed range (``eval --sweep``), if any."""
     from anima import spec as spec_lib
 
-    spec = spec_lib.load(ROOT / "presets" / f"{name}.yaml")
+    spec = spec_lib.load(spec_path(name))
     for item in spec.realtime_info:
         if item.generation != "random_during_episode":
             return item.label
@@ -172,18 +182,26 @@ def cmd_compare(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table: dict = {"steps": args.steps, "seeds": args.seeds, "presets": {}}
+    seeds = range(args.seeds) if args.only_seed is None else [args.only_seed]
     for name in args.names:
         rows = []
-        for seed in range(args.seeds):
+        for seed in seeds:
             run = runs / f"{name}-s{seed}"
             if not (run / "done").exists():
                 if _train_one(name, run, args.steps, seed) != 0:
                     return 1
                 (run / "done").write_text("ok\n")
-            res = _eval_one(name, run, args.episodes)
-            if res is None:
-                return 1
+            cached = run / "eval.json"
+            if cached.exists() and cached.stat().st_mtime >= (run / "done").stat().st_mtime:
+                res = json.loads(cached.read_text())
+            else:
+                res = _eval_one(name, run, args.episodes)
+                if res is None:
+                    return 1
+                cached.write_text(json.dumps(res, indent=2) + "\n")
             rows.append(_headline(res))
+        if args.only_seed is not None:
+            continue
         keys = sorted({k for r in rows for k in r})
         summary = {}
         for k in keys:
@@ -192,6 +210,8 @@ def cmd_compare(args) -> int:
                 summary[k] = {"mean": float(np.mean(vals)), "std": float(np.std(vals)),
                               "runs": vals}
         table["presets"][name] = summary
+    if args.only_seed is not None:
+        return 0
     path = out / f"compare-{'-'.join(args.names)}.json"
     path.write_text(json.dumps(table, indent=2) + "\n")
     print(f"wrote {path}")
@@ -199,7 +219,7 @@ def cmd_compare(args) -> int:
 
 
 def _train_one(name: str, run: Path, steps, seed) -> int:
-    cmd = ANIMA + ["train", str(ROOT / "presets" / f"{name}.yaml"), "--run-dir", str(run)]
+    cmd = ANIMA + ["train", str(spec_path(name)), "--run-dir", str(run)]
     if steps:
         cmd += ["--steps", str(steps)]
     if seed is not None:
@@ -309,6 +329,9 @@ def main(argv=None) -> int:
         q.add_argument("--seed", type=int, default=None)
         q.add_argument("--episodes", type=int, default=16)
         q.add_argument("--seeds", type=int, default=3)
+        q.add_argument("--only-seed", type=int, default=None,
+                       help="compare: train and evaluate this one seed only (no table), "
+                            "so that several workers can share the runs")
         q.set_defaults(func=fn)
     args = p.parse_args(argv)
     return args.func(args)

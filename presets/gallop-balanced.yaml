@@ -1,9 +1,13 @@
-# gallop-balanced — the seed's §5.5, Figure 28 pose: the velocity run with the
-# symmetry of the gallop preset and the spine, chest and head rotation locked
-# (artificial balance: steadier runs, tighter tracking).
+# gallop-balanced — the seed's §5.5.3: the velocity run with the symmetry of the
+# gallop preset and the spine, chest and head rotation locked to the world
+# (artificial balance: steadier runs, tighter tracking). A lock holds the body's
+# orientation in the initial pose; the seed used a forward-leaning running pose
+# (its Figure 28). We start from `stand`, so that the preset differs from its free
+# version only by the locks (biped-balanced is velocity-run-antisymmetric plus the
+# locks), which makes the seed's claim a clean head-to-head (docs/results.md).
 character: walker
 scene: {type: flat}
-initial_pose: run_ready
+initial_pose: stand
 realtime_info:
   - label: CoMVelX
     min: 0.0

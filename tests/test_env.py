@@ -10,7 +10,9 @@ from anima import info, observations, rewards, rollout
 from anima import spec as spec_lib
 from anima.env import Env, observation_size
 
-PRESETS = sorted((Path(__file__).parent.parent / "presets").glob("*.yaml"))
+ROOT = Path(__file__).parent.parent
+# the presets and the head-to-head variants of docs/results.md
+PRESETS = sorted([*(ROOT / "presets").glob("*.yaml"), *(ROOT / "benchmarks" / "variants").glob("*.yaml")])
 
 
 def load(text: str):

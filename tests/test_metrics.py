@@ -124,7 +124,7 @@ def test_eval_sweep_of_an_unknown_label_is_a_one_line_error(run_dir, capsys):
     assert "can sweep: CoMVelX" in err
 
 
-def test_results_script_plots_a_runs_curves(tmp_path):
+def _results_module():
     import importlib.util
     from pathlib import Path
 
@@ -132,6 +132,46 @@ def test_results_script_plots_a_runs_curves(tmp_path):
     mod_spec = importlib.util.spec_from_file_location("results", path)
     results = importlib.util.module_from_spec(mod_spec)
     mod_spec.loader.exec_module(results)
+    return results
+
+
+def test_results_compare_shares_runs_between_workers_and_caches_evals(tmp_path, monkeypatch):
+    results = _results_module()
+    trained, evaluated = [], []
+
+    def train(name, run, steps, seed):
+        run.mkdir(parents=True, exist_ok=True)
+        trained.append((name, seed, steps))
+        return 0
+
+    def evaluate(name, run, episodes):
+        evaluated.append(run.name)
+        seed = int(run.name.rsplit("-s", 1)[1])
+        return {"fall_rate": 0.1 * seed, "mean_episode_seconds": 10.0,
+                "tracking": {"CoMVelX": {"mae": 0.2 + seed}}, "means": {"TorsoUpright": 0.9}}
+
+    monkeypatch.setattr(results, "_train_one", train)
+    monkeypatch.setattr(results, "_eval_one", evaluate)
+    args = ["--runs", str(tmp_path), "--out", str(tmp_path), "--steps", "100"]
+    # a worker fills one seed: trained, evaluated, cached, no table
+    assert results.main(["compare", "reference-run", "--only-seed", "1", *args]) == 0
+    assert trained == [("reference-run", 1, 100)] and evaluated == ["reference-run-s1"]
+    assert (tmp_path / "compare" / "reference-run-s1" / "eval.json").exists()
+    assert not list(tmp_path.glob("compare-*.json"))
+    # the table trains only the missing seeds and evaluates only those
+    assert results.main(["compare", "reference-run", "reference-run-first", "--seeds", "2", *args]) == 0
+    assert sorted(trained) == [("reference-run", 0, 100), ("reference-run", 1, 100),
+                               ("reference-run-first", 0, 100), ("reference-run-first", 1, 100)]
+    assert evaluated.count("reference-run-s1") == 1
+    table = json.loads((tmp_path / "compare-reference-run-reference-run-first.json").read_text())
+    row = table["presets"]["reference-run"]["mae/CoMVelX"]
+    assert row["runs"] == [0.2, 1.2] and abs(row["mean"] - 0.7) < 1e-9 and abs(row["std"] - 0.5) < 1e-9
+    # a variant resolves to benchmarks/variants/
+    assert results.spec_path("reference-run-first").parent.name == "variants"
+
+
+def test_results_script_plots_a_runs_curves(tmp_path):
+    results = _results_module()
     runs = tmp_path / "runs"
     (runs / "tiny").mkdir(parents=True)
     rows = [{"step": 2048 * k, "Environment/Cumulative Reward": 1.0 + k,
