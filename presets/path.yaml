@@ -1,6 +1,7 @@
 # path — the seed's §5.3.2, Figures 43-45: the pelvis follows a target moved on
 # the ground (a click in the studio). Horizontal-only pelvis position, a new
-# relative offset every 2 s (seed ±1 unit -> ±1 m here: a stride-sized hop),
+# relative offset every 2 s (seed ±1 unit -> ±0.4 m at 0.4 m per unit; the target
+# walks: after 10 s it has drifted about 0.5 m per axis),
 # error term 0..3 p 0.1 (seed, scaled: 0..1.2 m at 0.4 m per unit; tol_min 0.1 so it can be met);
 # maximize HeadHeightRelFeet 0..3.5 p 0.3 (scaled 0..1.4 m); all pairs A.
 character: walker
@@ -8,8 +9,8 @@ scene: {type: flat}
 initial_pose: stand
 realtime_positions:
   - label: Pelvis
-    min: [-1.0, -1.0, 0.0]
-    max: [1.0, 1.0, 0.0]
+    min: [-0.4, -0.4, 0.0]
+    max: [0.4, 0.4, 0.0]
     generation: random_during_episode
     interval_s: 2.0
     horizontal_only: true
