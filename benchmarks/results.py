@@ -6,6 +6,7 @@
     python benchmarks/results.py ship  NAME [NAME ...] [--runs DIR]
     python benchmarks/results.py report NAME [NAME ...] [--out docs/results]
     python benchmarks/results.py compare NAME [NAME ...] --seeds 3 --steps N [--runs DIR]
+    python benchmarks/results.py table docs/results/compare-NAME1-NAME2.json
 
 ``train`` runs ``anima train presets/NAME.yaml --run-dir RUNS/NAME`` (resuming
 when the run directory has a checkpoint) and appends the wall time, steps and
@@ -21,7 +22,8 @@ interrupted), evaluates each like ``eval`` and writes OUT/compare-NAME1-NAME2.js
 with every run's numbers and the per-preset mean and spread (each run's eval is
 cached in its eval.json; ``--only-seed K`` trains and evaluates one seed and writes
 no table, so that two workers can fill the runs in parallel). NAME is a preset, or
-a head-to-head variant in benchmarks/variants/NAME.yaml.
+a head-to-head variant in benchmarks/variants/NAME.yaml. ``table`` prints a compare
+JSON as a markdown table: mean ± standard deviation over the seeds, then each run.
 """
 
 from __future__ import annotations
@@ -167,6 +169,7 @@ def _headline(result: dict) -> dict:
     row.update({f"mae/{k}": v["mae"] for k, v in result["tracking"].items()})
     if "sweep" in result:
         row["sweep_worst_mae"] = result["sweep"]["worst_mae"]
+        row["sweep_mean_mae"] = result["sweep"]["mean_mae"]
     for k, v in (result.get("means") or {}).items():
         row[f"mean/{k}"] = v
     gait = result.get("gait") or {}
@@ -296,6 +299,42 @@ def _bar(name: str, r: dict):
     return "runs forward (no bar)", f"CoMVelX {(r.get('means') or {}).get('CoMVelX') or 0:.2f} m/s", None
 
 
+# (key, what it is, format) of the rows ``table`` prints, in this order
+TABLE_ROWS = (
+    ("sweep_mean_mae", "speed MAE over the sweep, mean (m/s)", "{:.3f}"),
+    ("sweep_worst_mae", "speed MAE over the sweep, worst value (m/s)", "{:.3f}"),
+    ("mae/CoMVelX", "speed MAE (m/s)", "{:.3f}"),
+    ("fall_rate", "falls (fraction of finished episodes)", "{:.2f}"),
+    ("episode_s", "mean episode (s)", "{:.1f}"),
+    ("mean/CoMVelX", "forward speed (m/s)", "{:.2f}"),
+    ("mean/HeadHeightRelFeet", "head height above the feet (m)", "{:.2f}"),
+    ("mean/TorsoUpright", "torso uprightness (cos of tilt)", "{:.2f}"),
+    ("mean/ArmAngVelSumMag", "arm angular speed (rad/s, 4 segments)", "{:.1f}"),
+    ("mean/AngVelSumMag", "whole-body angular speed (rad/s)", "{:.1f}"),
+    ("contact_correlation", "L/R foot-contact correlation", "{:+.2f}"),
+)
+
+
+def cmd_table(args) -> int:
+    """A markdown head-to-head table (mean ± std over seeds, then each run) from a compare JSON."""
+    table = json.loads(Path(args.names[0]).read_text())
+    names = list(table["presets"])
+    print(f"| {table['steps']:,} decisions, {table['seeds']} seeds | " + " | ".join(names) + " |")
+    print("| --- |" + " ---: |" * len(names))
+    for key, what, fmt in TABLE_ROWS:
+        cells = []
+        for name in names:
+            row = table["presets"][name].get(key)
+            if row is None:
+                cells.append("–")
+                continue
+            runs = ", ".join(fmt.format(v) for v in row["runs"])
+            cells.append(f"{fmt.format(row['mean'])} ± {row['std']:.2g} ({runs})")
+        if any(c != "–" for c in cells):
+            print(f"| {what} | " + " | ".join(cells) + " |")
+    return 0
+
+
 def cmd_report(args) -> int:
     """A markdown table of every preset with an eval JSON in OUT."""
     out = Path(args.out)
@@ -320,7 +359,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     for cmd, fn in (("train", cmd_train), ("eval", cmd_eval), ("plot", cmd_plot),
-                    ("ship", cmd_ship), ("compare", cmd_compare), ("report", cmd_report)):
+                    ("ship", cmd_ship), ("compare", cmd_compare), ("report", cmd_report),
+                    ("table", cmd_table)):
         q = sub.add_parser(cmd)
         q.add_argument("names", nargs="+")
         q.add_argument("--runs", default=str(ROOT / "runs" / "results"))

@@ -135,6 +135,16 @@ def _results_module():
     return results
 
 
+def _table_lines(results, path):
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert results.main(["table", str(path)]) == 0
+    return buf.getvalue().splitlines()
+
+
 def test_results_compare_shares_runs_between_workers_and_caches_evals(tmp_path, monkeypatch):
     results = _results_module()
     trained, evaluated = [], []
@@ -166,6 +176,10 @@ def test_results_compare_shares_runs_between_workers_and_caches_evals(tmp_path, 
     table = json.loads((tmp_path / "compare-reference-run-reference-run-first.json").read_text())
     row = table["presets"]["reference-run"]["mae/CoMVelX"]
     assert row["runs"] == [0.2, 1.2] and abs(row["mean"] - 0.7) < 1e-9 and abs(row["std"] - 0.5) < 1e-9
+    # the markdown table: mean ± std, then each run
+    capsys_lines = _table_lines(results, tmp_path / "compare-reference-run-reference-run-first.json")
+    assert capsys_lines[0].startswith("| 100 decisions, 2 seeds | reference-run | reference-run-first |")
+    assert "| speed MAE (m/s) | 0.700 ± 0.5 (0.200, 1.200) |" in capsys_lines[2]
     # a variant resolves to benchmarks/variants/
     assert results.spec_path("reference-run-first").parent.name == "variants"
 
