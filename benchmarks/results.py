@@ -290,12 +290,15 @@ def _bar(name: str, r: dict):
         lead = gait.get("lead_consistency")
         return "one foot leads consistently", \
             f"lead consistency {'n/a' if lead is None else f'{lead:.2f}'}, corr {c}", None
+    # stairs and doors: the mean over the episodes, not the best one, must reach the bar
     if name == "stairs":
-        n = r["stairs"]["steps_climbed_max"]
-        return "at least 5 steps climbed", f"best {n}, mean {r['stairs']['steps_climbed_mean']:.1f}", n >= 5
+        n = r["stairs"]["steps_climbed_mean"]
+        return "at least 5 steps climbed (episode mean)", \
+            f"mean {n:.1f}, best {r['stairs']['steps_climbed_max']}", n >= 5
     if name == "doors":
-        n = r["doors"]["openings_passed_max"]
-        return "at least 2 openings passed", f"best {n}, mean {r['doors']['openings_passed_mean']:.1f}", n >= 2
+        n = r["doors"]["openings_passed_mean"]
+        return "at least 2 openings passed (episode mean)", \
+            f"mean {n:.1f}, best {r['doors']['openings_passed_max']}", n >= 2
     return "runs forward (no bar)", f"CoMVelX {(r.get('means') or {}).get('CoMVelX') or 0:.2f} m/s", None
 
 
