@@ -88,6 +88,10 @@ def cmd_eval(args) -> int:
             rows = [json.loads(line) for line in walls.read_text().splitlines() if line.strip()]
             result["training_wall_s"] = sum(r["wall_s"] for r in rows)
             result["training_cores"] = rows[-1]["cores"]
+        elif (_run_dir(args, name) / "metrics.jsonl").exists():  # a compare run: no wall.jsonl
+            last = (_run_dir(args, name) / "metrics.jsonl").read_text().splitlines()[-1]
+            result["training_wall_s"] = json.loads(last)["elapsed_s"]
+            result["training_cores"] = os.cpu_count()
         (out / f"{name}.json").write_text(json.dumps(result, indent=2) + "\n")
         print(f"{name}: wrote {out / (name + '.json')}")
     return 0
