@@ -80,7 +80,7 @@ def cmd_eval(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for name in args.names:
-        result = _eval_one(name, _run_dir(args, name), args.episodes)
+        result = _eval_cached(name, _run_dir(args, name), args.episodes)
         if result is None:
             return 1
         walls = _run_dir(args, name) / "wall.jsonl"
@@ -198,14 +198,9 @@ def cmd_compare(args) -> int:
                 if _train_one(name, run, args.steps, seed) != 0:
                     return 1
                 (run / "done").write_text("ok\n")
-            cached = run / "eval.json"
-            if cached.exists() and cached.stat().st_mtime >= (run / "done").stat().st_mtime:
-                res = json.loads(cached.read_text())
-            else:
-                res = _eval_one(name, run, args.episodes)
-                if res is None:
-                    return 1
-                cached.write_text(json.dumps(res, indent=2) + "\n")
+            res = _eval_cached(name, run, args.episodes)
+            if res is None:
+                return 1
             rows.append(_headline(res))
         if args.only_seed is not None:
             continue
@@ -235,6 +230,22 @@ def _train_one(name: str, run: Path, steps, seed) -> int:
         cmd.append("--resume")
     print("+", " ".join(cmd), flush=True)
     return subprocess.call(cmd)
+
+
+def _eval_cached(name: str, run: Path, episodes: int) -> dict | None:
+    """``_eval_one``, kept in RUN/eval.json and reused while no newer checkpoint or
+    ``done`` marker exists (a copied run keeps its evaluation)."""
+    cached = run / "eval.json"
+    marks = [p.stat().st_mtime for p in [run / "done", *(run / "checkpoints").glob("*.ckpt")]
+             if p.exists()]
+    if cached.exists() and cached.stat().st_mtime >= max(marks, default=0.0):
+        res = json.loads(cached.read_text())
+        if res.get("simulations", episodes) == episodes:
+            return res
+    res = _eval_one(name, run, episodes)
+    if res is not None:
+        cached.write_text(json.dumps(res, indent=2) + "\n")
+    return res
 
 
 def _eval_one(name: str, run: Path, episodes: int) -> dict | None:
