@@ -292,7 +292,7 @@ def _bar(name: str, r: dict):
     if name == "hands":
         worst = max(track.values())
         return "hands within 0.10 m", ", ".join(f"{k} {v:.3f} m" for k, v in track.items()), worst <= 0.10
-    if name == "path":
+    if name.startswith("path"):
         v = next(iter(track.values()))
         return "pelvis within 0.5 m of the moving target", f"{v:.2f} m", v <= 0.5
     corr = gait.get("contact_correlation")
