@@ -255,6 +255,23 @@ def _check_fresh(run_dir: Path) -> None:
 
 # -- the loop ----------------------------------------------------------------------
 
+def loop_schedule(cfg: Config, start_step: int, state_dict: dict | None,
+                  report_steps: int, checkpoint_steps: int) -> tuple[int, int, int, float]:
+    """(report every, checkpoint every, first iteration, lr scale) of a training loop,
+    in iterations; the lr scale is the checkpoint's when resuming. Shared by the CPU
+    and MJX loops."""
+    lr_scale = float(state_dict["run"].get("lr_scale", 1.0)) if state_dict is not None else 1.0
+    return (max(1, round(report_steps / cfg.buffer_size)),
+            max(1, round(checkpoint_steps / cfg.buffer_size)),
+            start_step // cfg.buffer_size, lr_scale)
+
+
+def run_record(cfg: Config, lr_scale: float) -> dict:
+    """The checkpoint's "run" entry: what a resume checks and restores."""
+    return {"steps": cfg.steps, "envs": cfg.envs, "seed": cfg.seed,
+            "config": _config_tree(cfg), "lr_scale": lr_scale}
+
+
 def _config_tree(cfg: Config) -> dict:
     tree = dataclasses.asdict(cfg)
     tree["hidden"] = np.asarray(cfg.hidden, np.int32)
@@ -368,18 +385,15 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
            "action": np.zeros((T, B, env.action_dim), np.float32),
            **{k: np.zeros((T, B), np.float32) for k in
               ("logp", "reward", "terminated", "truncated", "diverged", "boot_value")}}
-    report_every = max(1, round(report_steps / cfg.buffer_size))
-    ckpt_every = max(1, round(checkpoint_steps / cfg.buffer_size))
-    first_it = start_step // cfg.buffer_size
+    report_every, ckpt_every, first_it, lr_scale = loop_schedule(
+        cfg, start_step, state_dict, report_steps, checkpoint_steps)
     step = start_step
-    lr_scale = float(state_dict["run"].get("lr_scale", 1.0)) if state_dict is not None else 1.0
 
     def save():
         pol = policy_lib.Policy(spec, state.params, state.normalizer, cfg.hidden, step)
         extra = {"opt_state": state.opt_state, "key": np.asarray(state.key), "obs": obs,
                  "env": env.get_state(), "stats": stats.state(),
-                 "run": {"steps": cfg.steps, "envs": cfg.envs, "seed": cfg.seed,
-                         "config": _config_tree(cfg), "lr_scale": lr_scale}}
+                 "run": run_record(cfg, lr_scale)}
         policy_lib.save(run_dir, pol, extra, keep=keep)
 
     logger = Logger(run_dir, start_step, progress)

@@ -276,11 +276,9 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
         (run_dir / "spec.yaml").write_text(spec_lib.dump(spec))
     collect = dev.collector(learner, cfg.unroll)
 
-    report_every = max(1, round(report_steps / cfg.buffer_size))
-    ckpt_every = max(1, round(checkpoint_steps / cfg.buffer_size))
-    first_it = start_step // cfg.buffer_size
+    report_every, ckpt_every, first_it, lr_scale = train_lib.loop_schedule(
+        cfg, start_step, state_dict, report_steps, checkpoint_steps)
     step = start_step
-    lr_scale = float(state_dict["run"].get("lr_scale", 1.0)) if state_dict is not None else 1.0
 
     def save():
         pol = policy_lib.Policy(spec, state.params, state.normalizer, cfg.hidden, step)
@@ -288,8 +286,7 @@ def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
                  "obs": np.asarray(carry.obs),
                  "env": {"device": _carry_tree(carry), "diverged_resets": host_env.diverged_resets},
                  "stats": stats.state(),
-                 "run": {"steps": cfg.steps, "envs": cfg.envs, "seed": cfg.seed,
-                         "config": train_lib._config_tree(cfg), "lr_scale": lr_scale}}
+                 "run": train_lib.run_record(cfg, lr_scale)}
         policy_lib.save(run_dir, pol, extra, keep=keep)
 
     logger = train_lib.Logger(run_dir, start_step, progress)
