@@ -258,12 +258,39 @@ def _check_fresh(run_dir: Path) -> None:
 def loop_schedule(cfg: Config, start_step: int, state_dict: dict | None,
                   report_steps: int, checkpoint_steps: int) -> tuple[int, int, int, float]:
     """(report every, checkpoint every, first iteration, lr scale) of a training loop,
-    in iterations; the lr scale is the checkpoint's when resuming. Shared by the CPU
-    and MJX loops."""
-    lr_scale = float(state_dict["run"].get("lr_scale", 1.0)) if state_dict is not None else 1.0
+    in iterations; the lr scale is the checkpoint's when resuming (see
+    :func:`resumed_lr_scale`). Shared by the CPU and MJX loops."""
+    lr_scale = 1.0
+    if state_dict is not None:
+        run = state_dict["run"]
+        lr_scale = resumed_lr_scale(cfg, float(run.get("lr_scale", 1.0)), start_step,
+                                    int(run["steps"]))
     return (max(1, round(report_steps / cfg.buffer_size)),
             max(1, round(checkpoint_steps / cfg.buffer_size)),
             start_step // cfg.buffer_size, lr_scale)
+
+
+def resumed_lr_scale(cfg: Config, scale: float, step: int, trained_steps: int) -> float:
+    """The learning-rate factor a resumed run starts from.
+
+    The step size is ``learning_rate * scale * (1 - step / steps)``. Resumed with the
+    same ``steps``, the checkpoint's factor goes on unchanged (an exact resume). A run
+    extended to more steps recomputes the linear decay over the new total, which, for
+    the fixed schedule, is ML-Agents' rule. With the adaptive schedule
+    (``kl_target``), the factor had grown to make up for the decay and hits its ceiling
+    as the decay reaches 0 at the end of a run, so recomputing the decay alone would
+    jump the step size up to a hundred times what it was, and the first updates would
+    undo what the run had learned. Instead the step size the run ended with is kept,
+    within the schedule's bounds, and the adaptation takes it from there.
+    """
+    if cfg.kl_target <= 0 or trained_steps == cfg.steps:
+        return scale
+    ended = cfg.learning_rate * scale * max(0.0, 1.0 - step / trained_steps)
+    decay = 1.0 - step / cfg.steps
+    if decay <= 0:  # nothing left to train
+        return scale
+    return min(max(ended / (cfg.learning_rate * decay), LR_MIN / cfg.learning_rate),
+               LR_MAX / cfg.learning_rate)
 
 
 def run_record(cfg: Config, lr_scale: float) -> dict:

@@ -24,5 +24,4 @@ locks:
   left_foot: [translation]
   right_foot: [translation]
 termination: {head_below: 0.3}
-# kl_target 0: the fixed step size, as this preset was trained (see docs/training.md).
-training: {preset: fast, kl_target: 0.0}
+training: {preset: fast}

@@ -1,5 +1,6 @@
 """``anima train``: it learns, it resumes exactly, it refuses to mix runs."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -173,6 +174,36 @@ def test_resume_keeps_the_settings_the_run_was_trained_with(tmp_path, monkeypatc
     monkeypatch.setitem(learner.PRESETS["fast"], "gae_lambda", 0.5)  # a newer default
     out = train.train(spec, run, resume=True, steps=128, progress=lambda line: None)
     assert out["step"] == 128 and out["config"].gae_lambda == 0.95
+
+
+def test_a_run_extended_to_more_steps_keeps_its_step_size(tmp_path):
+    # 8 characters x 8 steps = 64 steps per iteration, one report row each
+    quiet = dict(report_steps=64, checkpoint_steps=64, progress=lambda line: None)
+    for kl_target, want in ((0.01, train.LR_MIN * 0.5), (0.0, 1e-3 * 0.5)):
+        spec = _spec({**TINY, "training": {**TINY["training"], "kl_target": kl_target,
+                                            "learning_rate": 1e-3}})
+        run = tmp_path / f"kl{kl_target}"
+        train.train(spec, run, steps=128, **quiet)
+        train.train(spec, run, resume=True, steps=256, **quiet)
+        lrs = [r["Policy/Learning Rate"] for r in _rows(run)]
+        # the first iteration after the resume starts at step 128 of 256 (decay 0.5). The
+        # adaptive run ended with a step size of 0 (its decay reached 0), so it restarts at
+        # the schedule's floor instead of its grown factor; the fixed schedule recomputes
+        # the decay over the new total (ML-Agents)
+        assert lrs[2] == pytest.approx(want, rel=1e-5), (kl_target, lrs)
+
+
+def test_resumed_step_size_is_continuous_when_a_run_is_extended():
+    from anima.ppo.learner import resolve
+
+    cfg = resolve(spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
+                                 "training: {preset: fast, steps: 10000}\n").training)
+    assert train.resumed_lr_scale(cfg, 3.0, 4000, 10000) == 3.0  # same steps: exact resume
+    scale = train.resumed_lr_scale(cfg, 3.0, 4000, 5000)         # extended from 5000 to 10000
+    assert scale * (1 - 4000 / 10000) == pytest.approx(3.0 * (1 - 4000 / 5000))
+    assert train.resumed_lr_scale(cfg, 10.0, 5000, 5000) == pytest.approx(0.01)  # ended: floor
+    fixed = dataclasses.replace(cfg, kl_target=0.0)
+    assert train.resumed_lr_scale(fixed, 1.0, 5000, 5000) == 1.0  # decay recomputed instead
 
 
 def test_sigint_checkpoints_and_exits_cleanly_then_resume_continues(tmp_path):
