@@ -177,6 +177,9 @@ def format_table(result: dict) -> str:
             + ("n/a" if lead is None else f"{lead:.2f} ({gait['leading_foot'] or 'none'} leads, "
                                           f"{gait['touchdown_pairs']} pairs)")
             + f", flight {gait['flight_fraction']:.1%}")
+        if gait.get("phase_offset") is not None:
+            lines.append(f"  touchdown phase       {gait['phase_offset']:.2f} of a stride apart "
+                         f"(0.5 alternating, 0 together; {gait['phase_strides']} strides)")
     if result.get("means"):
         lines.append("  means after settling  " + ", ".join(
             f"{k} {v:.3f}" for k, v in result["means"].items() if v is not None))

@@ -17,6 +17,13 @@ takes one episode's trace after the settling time and returns plain numbers;
   ``|left-first − right-first| / pairs`` over all pairs: 1 when the same foot
   always leads (a gallop), near 0 when the lead alternates or the feet land
   together. ``leading_foot`` names the majority.
+- **phase offset**: for each stride of the left foot (one touchdown to the next)
+  holding exactly one right touchdown, where in the stride that touchdown falls,
+  folded to 0..0.5 and averaged: 0.5 when the feet land half a stride apart (a walk
+  or run), 0 when together (a hop), in between for a skip or gallop. Unlike the
+  correlation it does not depend on how long both feet are in the air: a perfectly
+  alternating run with 59% flight and no double support has a correlation of only
+  −0.26, and a phase offset of 0.5.
 - **flight fraction**: the share of steps with neither foot on the ground.
 - **means**: the mean of each of :data:`MEAN_LABELS` over the settled steps (arm
   angular speed for the antisymmetry claim, whole-body angular speed, forward
@@ -86,6 +93,20 @@ def lead_counts(left: np.ndarray, right: np.ndarray, window: int) -> tuple[int, 
     return left_first, right_first
 
 
+def phase_offsets(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Where the right foot lands within each stride of the left foot, folded to
+    0..0.5 (0.5: half a stride apart, 0: together); strides (one left touchdown to
+    the next) that hold no right touchdown, or several, are skipped."""
+    tl, tr = touchdowns(left), touchdowns(right)
+    out = []
+    for a, b in zip(tl[:-1], tl[1:]):
+        inside = tr[(tr > a) & (tr <= b)]
+        if len(inside) == 1:
+            p = (inside[0] - a) / (b - a)
+            out.append(min(p, 1.0 - p))
+    return np.asarray(out, float)
+
+
 def steps_climbed(foot_z: np.ndarray, step_height: float, steps: int) -> int:
     """Highest step level reached by the lower foot; foot_z is [T, 2] (left, right)."""
     low = np.min(np.asarray(foot_z, float), axis=1)
@@ -116,9 +137,11 @@ def episode_metrics(trace: Mapping[str, np.ndarray], spec, ctrl_dt: float,
     left = np.asarray(trace["LeftFootContact"])[settle_steps:]
     right = np.asarray(trace["RightFootContact"])[settle_steps:]
     lf, rf = lead_counts(left, right, max(1, int(round(PAIR_WINDOW_S / ctrl_dt))))
+    phases = phase_offsets(left, right)
     out = {
         "correlation": contact_correlation(left, right),
         "left_first": lf, "right_first": rf,
+        "phase_sum": float(phases.sum()), "phase_strides": len(phases),
         "flight_steps": int(np.sum((np.asarray(left) < 0.5) & (np.asarray(right) < 0.5))),
         "steps": len(left),
         "sums": {n: float(np.sum(np.asarray(trace[n])[settle_steps:])) for n in MEAN_LABELS
@@ -154,6 +177,10 @@ def summarize(episodes: list[dict]) -> dict:
         "lead_consistency": abs(lf - rf) / (lf + rf) if lf + rf else None,
         "leading_foot": None if lf == rf else ("left" if lf > rf else "right"),
         "touchdown_pairs": lf + rf,
+        "phase_offset": (sum(e.get("phase_sum", 0.0) for e in episodes) / strides
+                         if (strides := sum(e.get("phase_strides", 0) for e in episodes))
+                         else None),
+        "phase_strides": strides,
         "flight_fraction": sum(e["flight_steps"] for e in episodes) / steps if steps else 0.0,
     }
     names = episodes[0].get("sums", {})

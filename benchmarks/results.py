@@ -177,7 +177,7 @@ def _headline(result: dict) -> dict:
     for k, v in (result.get("means") or {}).items():
         row[f"mean/{k}"] = v
     gait = result.get("gait") or {}
-    for k in ("contact_correlation", "lead_consistency"):
+    for k in ("contact_correlation", "lead_consistency", "phase_offset"):
         row[k] = gait.get(k)
     return row
 
@@ -330,6 +330,7 @@ TABLE_ROWS = (
     ("mean/ArmAngVelSumMag", "arm angular speed (rad/s, 4 segments)", "{:.1f}"),
     ("mean/AngVelSumMag", "whole-body angular speed (rad/s)", "{:.1f}"),
     ("contact_correlation", "L/R foot-contact correlation", "{:+.2f}"),
+    ("phase_offset", "touchdown phase offset (0.5 alternating, 0 together)", "{:.2f}"),
 )
 
 

@@ -38,6 +38,25 @@ def test_lead_consistency_sees_which_foot_lands_first():
     assert lf == rf == 0
 
 
+def test_phase_offset_tells_a_run_from_a_skip_and_a_hop_whatever_the_flight():
+    left = square(400, 20, duty=0.2)  # 60% of the time in flight
+    run = square(400, 20, duty=0.2, shift=10)
+    # the correlation of a clean alternating run with much flight is weak ...
+    assert -0.3 < metrics.contact_correlation(left, run) < -0.2
+    # ... its touchdowns are half a stride apart all the same
+    np.testing.assert_allclose(metrics.phase_offsets(left, run), 0.5)
+    np.testing.assert_allclose(metrics.phase_offsets(left, square(400, 20, duty=0.2, shift=-5)), 0.25)
+    np.testing.assert_allclose(metrics.phase_offsets(left, square(400, 20, duty=0.2, shift=-15)), 0.25)
+    np.testing.assert_allclose(metrics.phase_offsets(left, left), 0.0)  # a hop
+    assert len(metrics.phase_offsets(left, np.zeros(400))) == 0  # the right foot never lands
+    flat = spec_lib.loads("rewards: [{label: CoMVelX, objective: maximize, tol_min: 0, "
+                          "tol_max: 2, priority: 0.4}]\n")
+    rows = [metrics.episode_metrics({"LeftFootContact": left, "RightFootContact": run}, flat,
+                                    0.025)]
+    assert metrics.summarize(rows)["gait"]["phase_offset"] == pytest.approx(0.5)
+    assert metrics.summarize(rows)["gait"]["phase_strides"] == 18  # 19 left touchdowns
+
+
 def test_summary_of_a_gallop_and_of_a_biped_run():
     gallop = [{"correlation": 0.3, "left_first": 20, "right_first": 0, "flight_steps": 10,
                "steps": 100, "sums": {"ArmAngVelSumMag": 250.0}},
