@@ -194,10 +194,11 @@ def cmd_compare(args) -> int:
         rows = []
         for seed in seeds:
             run = runs / f"{name}-s{seed}"
-            if not (run / "done").exists():
+            done = run / "done"  # holds the steps trained to
+            if not done.exists() or (args.steps or 0) > _done_steps(done):
                 if _train_one(name, run, args.steps, seed) != 0:
                     return 1
-                (run / "done").write_text("ok\n")
+                done.write_text(f"{args.steps or 0}\n")
             res = _eval_cached(name, run, args.episodes)
             if res is None:
                 return 1
@@ -218,6 +219,12 @@ def cmd_compare(args) -> int:
     path.write_text(json.dumps(table, indent=2) + "\n")
     print(f"wrote {path}")
     return 0
+
+
+def _done_steps(done: Path) -> int:
+    """The steps a compare run was trained to (0 for a marker written before it said)."""
+    text = done.read_text().strip()
+    return int(text) if text.isdigit() else 0
 
 
 def _train_one(name: str, run: Path, steps, seed) -> int:

@@ -199,6 +199,12 @@ def test_results_compare_shares_runs_between_workers_and_caches_evals(tmp_path, 
     capsys_lines = _table_lines(results, tmp_path / "compare-reference-run-reference-run-first.json")
     assert capsys_lines[0].startswith("| 100 decisions, 2 seeds | reference-run | reference-run-first |")
     assert "| speed MAE (m/s) | 0.700 ± 0.5 (0.200, 1.200) |" in capsys_lines[2]
+    # asked for more steps, a comparison trains its runs further and evaluates them again
+    more = ["--runs", str(tmp_path), "--out", str(tmp_path), "--steps", "200"]
+    assert results.main(["compare", "reference-run", "--only-seed", "1", *more]) == 0
+    assert trained[-1] == ("reference-run", 1, 200) and evaluated.count("reference-run-s1") == 2
+    assert results.main(["compare", "reference-run", "--only-seed", "1", *more]) == 0
+    assert len(trained) == 5 and evaluated.count("reference-run-s1") == 2  # done: nothing to do
     # a variant resolves to benchmarks/variants/
     assert results.spec_path("reference-run-first").parent.name == "variants"
 
