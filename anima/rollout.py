@@ -25,7 +25,10 @@ def run(env, policy: Callable[[np.ndarray], np.ndarray], seconds: float,
     Tracking errors count only after ``settle_s`` into each episode. Returns
     {"episodes", "mean_episode_seconds", "fall_rate", "tracking", "rewards",
     "steps", "steps_per_s", "diverged_resets", "tracking_samples"}; episodes still
-    running at the end count towards the episode seconds but not as falls.
+    running at the end count towards the episode seconds. One that ran the whole
+    evaluation counts as an episode without a fall (so that a spec whose episodes
+    outlast the evaluation is not read as falling every time); a shorter one, begun
+    after an earlier episode ended, is left out of "episodes" and the fall rate.
     ``tracking_samples`` counts the (simulation, step) samples the tracking errors
     average; with none (every episode ended within ``settle_s``) they read 0.
     "per_simulation" holds each simulation's own "tracking" MAE [B, I], "falls" and
@@ -84,7 +87,9 @@ def run(env, policy: Callable[[np.ndarray], np.ndarray], seconds: float,
     if rec is not None:
         for sim in np.flatnonzero(first < n_steps):  # episodes cut off by the end
             close(sim, n_steps)
-    finished = len(lengths)
+    whole = t == n_steps  # never ended: ran the whole evaluation without a fall
+    sim_eps += whole
+    finished = len(lengths) + int(whole.sum())
     all_lengths = lengths + list(t[t > 0])
     samples = n_steps * env.nsim
     return {

@@ -43,6 +43,35 @@ def test_eval_json_follows_the_contract(run_dir, capsys):
     assert out["simulations"] == 3 and out["steps"] == 3 * 80
 
 
+class _ScriptedEnv:
+    """Three simulations: the first falls at every 4th step, the second never ends
+    (its episodes outlast the evaluation), the third reaches its time limit at step 10."""
+
+    nsim, ctrl_dt, term_names, item_labels, diverged_resets = 3, 0.1, ("Alive",), (), 0
+
+    def reset(self):
+        self.k = 0
+        return np.zeros((3, 1), np.float32)
+
+    def step(self, action):
+        self.k += 1
+        terminated = np.array([self.k % 4 == 0, False, False])
+        truncated = np.array([False, False, self.k == 10])
+        info = {"terms": np.ones((3, 1)), "r_norm": np.ones((3, 1)), "errors": np.zeros((3, 0))}
+        return np.zeros((3, 1), np.float32), np.ones(3), terminated, truncated, info
+
+
+def test_an_episode_that_outlasts_the_evaluation_counts_as_one_without_a_fall():
+    from anima import rollout
+
+    out = rollout.run(_ScriptedEnv(), lambda obs: obs, seconds=1.0, settle_s=0.0)
+    # falls at steps 4 and 8 (the episode begun at step 9 is cut off: left out), one
+    # episode of the whole second without a fall, one truncated at its limit
+    assert out["episodes"] == 4 and out["fall_rate"] == pytest.approx(0.5)
+    assert list(out["per_simulation"]["episodes"]) == [2, 1, 1]
+    assert list(out["per_simulation"]["falls"]) == [2, 0, 0]
+
+
 def test_eval_is_deterministic_and_prints_a_table(run_dir, capsys):
     pol = policy_lib.load(run_dir)
     a = evaluate.evaluate(pol, episodes=2, seconds=1.5)
