@@ -171,15 +171,15 @@ def summarize(episodes: list[dict]) -> dict:
     lf = sum(e["left_first"] for e in episodes)
     rf = sum(e["right_first"] for e in episodes)
     steps = sum(e["steps"] for e in episodes)
+    strides = sum(e.get("phase_strides", 0) for e in episodes)
+    phase_sum = sum(e.get("phase_sum", 0.0) for e in episodes)
     out["gait"] = {
         "contact_correlation": float(np.mean(corr)) if corr else None,
         "gait_episodes": len(corr),
         "lead_consistency": abs(lf - rf) / (lf + rf) if lf + rf else None,
         "leading_foot": None if lf == rf else ("left" if lf > rf else "right"),
         "touchdown_pairs": lf + rf,
-        "phase_offset": (sum(e.get("phase_sum", 0.0) for e in episodes) / strides
-                         if (strides := sum(e.get("phase_strides", 0) for e in episodes))
-                         else None),
+        "phase_offset": phase_sum / strides if strides else None,
         "phase_strides": strides,
         "flight_fraction": sum(e["flight_steps"] for e in episodes) / steps if steps else 0.0,
     }

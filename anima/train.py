@@ -150,6 +150,11 @@ def adapt_lr_scale(cfg: Config, scale: float, kl: float) -> float:
         scale /= 1.5
     elif kl < 0.5 * cfg.kl_target:
         scale *= 1.5
+    return _bounded_scale(cfg, scale)
+
+
+def _bounded_scale(cfg: Config, scale: float) -> float:
+    """``scale`` within the adaptive schedule's step-size bounds [LR_MIN, LR_MAX]."""
     return min(max(scale, LR_MIN / cfg.learning_rate), LR_MAX / cfg.learning_rate)
 
 
@@ -289,8 +294,7 @@ def resumed_lr_scale(cfg: Config, scale: float, step: int, trained_steps: int) -
     decay = 1.0 - step / cfg.steps
     if decay <= 0:  # nothing left to train
         return scale
-    return min(max(ended / (cfg.learning_rate * decay), LR_MIN / cfg.learning_rate),
-               LR_MAX / cfg.learning_rate)
+    return _bounded_scale(cfg, ended / (cfg.learning_rate * decay))
 
 
 def run_record(cfg: Config, lr_scale: float) -> dict:
