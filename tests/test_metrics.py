@@ -243,3 +243,27 @@ def test_episode_metrics_read_the_stairs_and_doors_scenes():
     assert row["openings_passed"] == 2 and "steps_climbed" not in row
     assert metrics.summarize([row])["doors"] == {"openings_passed_mean": 2.0,
                                                  "openings_passed_max": 2}
+
+
+def test_squat_reach_bounds_the_deep_squat():
+    """benchmarks/squat_reach.py: standing tall keeps the CoM over the feet, a deep
+    squat with the chest held at its crouch pitch cannot (docs/results.md, squat)."""
+    import importlib.util
+    from pathlib import Path
+
+    import numpy as np
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "squat_reach.py"
+    mod_spec = importlib.util.spec_from_file_location("squat_reach", path)
+    reach = importlib.util.module_from_spec(mod_spec)
+    mod_spec.loader.exec_module(reach)
+    kin, rng = reach.Kinematics(), np.random.default_rng(0)
+    chest = reach.chest_pitch("crouch")
+    assert np.degrees(chest) == pytest.approx(25.0, abs=1.0)  # spine 15 + chest 10
+    high, x = reach.closest_com(kin, 0.80, chest, 8, rng)
+    height, foot_pitch, chest_now, _ = kin(x)
+    assert height == pytest.approx(0.80, abs=1e-3) and abs(foot_pitch) < 1e-3
+    assert abs(chest_now - chest) <= reach.CHEST_SLACK + 1e-3
+    assert high < 0.02
+    low, _ = reach.closest_com(kin, 0.44, chest, 8, rng)
+    assert low > 0.1
