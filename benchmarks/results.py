@@ -338,6 +338,7 @@ TABLE_ROWS = (
     ("mean/AngVelSumMag", "whole-body angular speed (rad/s)", "{:.1f}"),
     ("contact_correlation", "L/R foot-contact correlation", "{:+.2f}"),
     ("phase_offset", "touchdown phase offset (0.5 alternating, 0 together)", "{:.2f}"),
+    ("lead_consistency", "lead consistency (1: the same foot lands first every stride)", "{:.2f}"),
 )
 
 
