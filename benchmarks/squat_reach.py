@@ -1,116 +1,154 @@
-"""How far the Walker's centre of mass must leave its feet to squat to a pelvis height.
+"""How low the squat preset's Walker can take its pelvis, and at what cost in balance.
 
-    python benchmarks/squat_reach.py [--heights 0.40 0.44 ...] [--pose crouch] [--starts 40]
+    python benchmarks/squat_reach.py [presets/squat.yaml] [--heights 0.40 0.44 ...] [--starts 40]
 
-A kinematic bound for the squat preset (docs/results.md): for each pelvis height it
-finds the sagittal, left/right-symmetric pose within the joint ranges that keeps the
-centre of mass horizontally closest to the feet (CoMHorDistToFeet), with both feet
-flat on the ground and the chest within 5 degrees of its pitch in the preset's initial
-pose (the preset locks the chest's rotation there: 25 degrees forward in `crouch`).
-No dynamics, no torque limits: a bound on what the policy must accept, not a
-prediction of what it will do. Several random starts of SLSQP, best kept.
+A kinematic bound for the squat preset (docs/results.md). It builds the preset's model
+(its initial pose and locks, as training does) and, for each pelvis height, finds the
+sagittal, left/right-symmetric pose within the joint ranges that keeps the centre of
+mass horizontally closest to the feet (CoMHorDistToFeet), subject to what the locks
+hold: each translation-locked foot keeps its origin (the ankle) at its initial point,
+each rotation-locked body keeps its initial pitch; and no part of the body goes below
+the ground. It also reports the lowest pelvis reachable at all. No dynamics, no torque
+limits: a bound on what a policy can do, not a prediction of what it will do.
+Several random starts of SLSQP, best kept.
 """
 from __future__ import annotations
 
 import argparse
+import itertools
+from pathlib import Path
 
 import mujoco
 import numpy as np
 from scipy.optimize import minimize
 
-from anima.characters.walker import WALKER
+from anima import spec as spec_lib
 from anima.physics.model import build
 
-LEG_ARM = ("thigh_flex", "shin_flex", "foot_flex", "upper_arm_flex", "forearm_flex")
-TRUNK = ("spine_flex", "chest_flex")
-CHEST_SLACK = np.radians(5.0)
+ROOT = Path(__file__).resolve().parent.parent
+# sagittal DoFs, both sides alike
+SIDE_DOFS = ("thigh_flex", "shin_flex", "foot_flex", "upper_arm_flex", "forearm_flex")
+TRUNK_DOFS = ("spine_flex", "chest_flex", "head_flex")
+CORNERS = np.array(list(itertools.product((-1, 1), repeat=3)), float)
 
 
-class Kinematics:
-    """Pose -> (pelvis height above the soles, foot pitch, chest pitch, CoM-x minus feet-x)."""
+class Reach:
+    """x = (root x, root z, root pitch, the side DoFs, the trunk DoFs) -> the pose's numbers."""
 
-    def __init__(self):
-        self.m = mujoco.MjModel.from_xml_path(str(WALKER.mjcf))
+    def __init__(self, spec):
+        char = spec.character_desc
+        self.m, lay = build(char, scene="flat", pose_deg=spec.initial_pose, locks=spec.locks)
         self.d = mujoco.MjData(self.m)
-        m = self.m
+        m, d = self.m, self.d
         self.jnt = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)
-        body = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
-        self.pelvis, self.chest = body("pelvis"), body("chest")
-        self.feet = (body("left_foot"), body("right_foot"))
-        self.sole_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in self.feet]
-        # x = root pitch, then the leg and arm flexions (both sides), then the trunk
-        self.bounds = [(-np.pi / 2, np.pi / 2)] + \
-            [tuple(m.jnt_range[self.jnt("left_" + n)]) for n in LEG_ARM] + \
-            [tuple(m.jnt_range[self.jnt(n)]) for n in TRUNK]
+        self.body = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
+        self.root = self.body(char.root)
+        self.feet = [self.body(f"{s}_foot") for s in ("left", "right")]
+        names = set(char.bodies)
+        self.geoms = [g for g in range(m.ngeom) if m.geom_contype[g]
+                      and mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g]) in names]
+        d.qpos[:] = lay.qpos0
+        mujoco.mj_kinematics(m, d)
+        kinds = dict(spec.locks or {})
+        self.pinned = {}  # body -> its origin's initial point; one of each mirrored pair
+        for b, k in kinds.items():
+            point = d.xpos[self.body(b)].copy()
+            if "translation" in k and not any(np.allclose(point[[0, 2]], q[[0, 2]])
+                                              for q in self.pinned.values()):
+                self.pinned[self.body(b)] = point
+        # a rotation-locked body under a rotation-locked parent (the head under the
+        # chest) moves with it here: its own joints are not varied
+        self.pitched = {self.body(b): self._pitch(self.body(b))
+                        for b, k in kinds.items() if "rotation" in k
+                        and "rotation" not in kinds.get(mujoco.mj_id2name(
+                            m, mujoco.mjtObj.mjOBJ_BODY, m.body_parentid[self.body(b)]), ())}
+        self.root_qpos = d.qpos[:7].copy()
+        self.bounds = [(-1.0, 1.0), (0.0, 1.5), (-np.pi / 2, np.pi / 2)] + \
+            [tuple(m.jnt_range[self.jnt("left_" + n)]) for n in SIDE_DOFS] + \
+            [tuple(m.jnt_range[self.jnt(n)]) for n in TRUNK_DOFS]
 
-    def __call__(self, x):
+    def _pitch(self, b) -> float:
+        xmat = self.d.xmat[b]
+        return float(np.arctan2(xmat[2], xmat[8]))  # R[0,2], R[2,2]
+
+    def pose(self, x):
         m, d = self.m, self.d
         d.qpos[:] = 0.0
-        d.qpos[3:7] = [np.cos(x[0] / 2), 0.0, np.sin(x[0] / 2), 0.0]
+        d.qpos[:7] = self.root_qpos
+        d.qpos[0], d.qpos[2] = x[0], x[1]
+        d.qpos[3:7] = [np.cos(x[2] / 2), 0.0, np.sin(x[2] / 2), 0.0]
         for side in ("left", "right"):
-            for n, v in zip(LEG_ARM, x[1:6]):
+            for n, v in zip(SIDE_DOFS, x[3:8]):
                 d.qpos[m.jnt_qposadr[self.jnt(f"{side}_{n}")]] = v
-        for n, v in zip(TRUNK, x[6:8]):
+        for n, v in zip(TRUNK_DOFS, x[8:]):
             d.qpos[m.jnt_qposadr[self.jnt(n)]] = v
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
-        sole = min(d.geom_xpos[g][2] - self._half_height(g) for g in self.sole_geoms)
-        pitch = lambda b: np.arctan2(d.xmat[b][2], d.xmat[b][8])  # R[0,2], R[2,2]
-        feet_x = 0.5 * (d.xpos[self.feet[0]][0] + d.xpos[self.feet[1]][0])
-        return (d.xpos[self.pelvis][2] - sole, pitch(self.feet[0]), pitch(self.chest),
-                d.subtree_com[0][0] - feet_x)
 
-    def _half_height(self, g) -> float:
-        size = self.m.geom_size[g]
-        return size[0] if self.m.geom_type[g] in (mujoco.mjtGeom.mjGEOM_SPHERE,
-                                                  mujoco.mjtGeom.mjGEOM_CAPSULE) else size[2]
+    def pelvis_z(self, x) -> float:
+        self.pose(x)
+        return float(self.d.xpos[self.root][2])
 
+    def com_offset(self, x) -> float:
+        """Horizontal (x) distance of the centre of mass from the feet's midpoint."""
+        self.pose(x)
+        feet_x = np.mean([self.d.xpos[f][0] for f in self.feet])
+        return float(self.d.subtree_com[self.root][0] - feet_x)
 
-def chest_pitch(pose: str) -> float:
-    """The chest's pitch (radians, forward positive) in the named initial pose."""
-    model, lay = build(WALKER, pose_deg=WALKER.poses[pose])
-    d = mujoco.MjData(model)
-    d.qpos[:] = lay.qpos0
-    mujoco.mj_kinematics(model, d)
-    xmat = d.xmat[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "chest")]
-    return float(np.arctan2(xmat[2], xmat[8]))
+    def locks(self, x) -> np.ndarray:
+        """Zero where the pose keeps every lock: pinned origins (x, z), held pitches."""
+        self.pose(x)
+        out = [self.d.xpos[b][[0, 2]] - p[[0, 2]] for b, p in self.pinned.items()]
+        out += [[self._pitch(b) - p] for b, p in self.pitched.items()]
+        return np.concatenate(out) if out else np.zeros(0)
 
+    def clearance(self, x) -> float:
+        """The character's lowest point (>= 0: nothing below the ground)."""
+        self.pose(x)
+        return min(self._lowest(g) for g in self.geoms)
 
-def closest_com(kin: Kinematics, height: float, chest: float, starts: int,
-                rng) -> tuple[float, np.ndarray]:
-    """The smallest |CoM-x - feet-x| of a pose with the pelvis at `height`, feet flat
-    and the chest pitched `chest` radians (within CHEST_SLACK)."""
-    cons = [{"type": "eq", "fun": lambda x: kin(x)[0] - height},
-            {"type": "eq", "fun": lambda x: kin(x)[1]},
-            {"type": "ineq", "fun": lambda x: CHEST_SLACK - abs(kin(x)[2] - chest)}]
-    best = None
-    for _ in range(starts):
-        x0 = np.array([rng.uniform(lo, hi) for lo, hi in kin.bounds])
-        r = minimize(lambda x: kin(x)[3] ** 2, x0, bounds=kin.bounds, constraints=cons,
-                     method="SLSQP", options={"maxiter": 300})
-        if r.success and (best is None or r.fun < best.fun):
-            best = r
-    if best is None:
-        return float("nan"), np.full(8, np.nan)
-    return abs(kin(best.x)[3]), best.x
+    def _lowest(self, g) -> float:
+        m, d = self.m, self.d
+        z, rot, size = d.geom_xpos[g][2], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+        kind = m.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_BOX:
+            return float(z + (rot @ (CORNERS * size).T)[2].min())
+        if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # radius, half-length along local z
+            return float(z - abs(rot[2, 2]) * size[1] - size[0])
+        return float(z - size[0])  # sphere
+
+    def solve(self, objective, height: float | None, starts: int, rng):
+        cons = [{"type": "eq", "fun": self.locks},
+                {"type": "ineq", "fun": self.clearance}]
+        if height is not None:
+            cons.append({"type": "eq", "fun": lambda x: self.pelvis_z(x) - height})
+        best = None
+        for _ in range(starts):
+            x0 = np.array([rng.uniform(lo, hi) for lo, hi in self.bounds])
+            r = minimize(objective, x0, bounds=self.bounds, constraints=cons, method="SLSQP",
+                         options={"maxiter": 400})
+            if r.success and (best is None or r.fun < best.fun):
+                best = r
+        return best
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--heights", type=float, nargs="+", default=[0.40, 0.44, 0.48, 0.55, 0.70])
-    p.add_argument("--pose", default="crouch", choices=sorted(WALKER.poses),
-                   help="initial pose whose chest pitch the lock holds (squat: crouch)")
+    p.add_argument("spec", nargs="?", default=str(ROOT / "presets" / "squat.yaml"))
+    p.add_argument("--heights", type=float, nargs="+", default=[0.40, 0.44, 0.48, 0.52, 0.56, 0.70])
     p.add_argument("--starts", type=int, default=40)
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
-    kin, rng = Kinematics(), np.random.default_rng(args.seed)
-    chest = chest_pitch(args.pose)
-    print(f"chest locked at {np.degrees(chest):.0f} deg forward ({args.pose}), feet flat")
-    print("| pelvis height (m) | CoM behind/ahead of the feet, at least (m) |")
+    reach, rng = Reach(spec_lib.load(args.spec)), np.random.default_rng(args.seed)
+    low = reach.solve(reach.pelvis_z, None, args.starts, rng)
+    print(f"lowest pelvis the locks and joint ranges allow: {reach.pelvis_z(low.x):.3f} m "
+          f"(CoM {reach.com_offset(low.x):+.3f} m from the feet)")
+    print("| pelvis height (m) | CoM off the feet, at least (m) |")
     print("| ---: | ---: |")
     for h in args.heights:
-        off, _ = closest_com(kin, h, chest, args.starts, rng)
-        print(f"| {h:.2f} | {off:.3f} |", flush=True)
+        r = reach.solve(lambda x: reach.com_offset(x) ** 2, h, args.starts, rng)
+        print(f"| {h:.2f} | {'unreachable' if r is None else f'{abs(reach.com_offset(r.x)):.3f}'} |",
+              flush=True)
     return 0
 
 

@@ -246,24 +246,27 @@ def test_episode_metrics_read_the_stairs_and_doors_scenes():
 
 
 def test_squat_reach_bounds_the_deep_squat():
-    """benchmarks/squat_reach.py: standing tall keeps the CoM over the feet, a deep
-    squat with the chest held at its crouch pitch cannot (docs/results.md, squat)."""
+    """benchmarks/squat_reach.py on the squat preset: a pose it returns keeps the
+    locks (ankles pinned, chest pitch held) and stays above the ground; standing
+    tall keeps the CoM over the feet, a deep squat cannot (docs/results.md, squat)."""
     import importlib.util
     from pathlib import Path
 
     import numpy as np
 
-    path = Path(__file__).resolve().parent.parent / "benchmarks" / "squat_reach.py"
-    mod_spec = importlib.util.spec_from_file_location("squat_reach", path)
-    reach = importlib.util.module_from_spec(mod_spec)
-    mod_spec.loader.exec_module(reach)
-    kin, rng = reach.Kinematics(), np.random.default_rng(0)
-    chest = reach.chest_pitch("crouch")
-    assert np.degrees(chest) == pytest.approx(25.0, abs=1.0)  # spine 15 + chest 10
-    high, x = reach.closest_com(kin, 0.80, chest, 8, rng)
-    height, foot_pitch, chest_now, _ = kin(x)
-    assert height == pytest.approx(0.80, abs=1e-3) and abs(foot_pitch) < 1e-3
-    assert abs(chest_now - chest) <= reach.CHEST_SLACK + 1e-3
-    assert high < 0.02
-    low, _ = reach.closest_com(kin, 0.44, chest, 8, rng)
-    assert low > 0.1
+    from anima import spec as spec_lib
+
+    root = Path(__file__).resolve().parent.parent
+    mod_spec = importlib.util.spec_from_file_location("squat_reach", root / "benchmarks" / "squat_reach.py")
+    reach_mod = importlib.util.module_from_spec(mod_spec)
+    mod_spec.loader.exec_module(reach_mod)
+    reach, rng = reach_mod.Reach(spec_lib.load(root / "presets" / "squat.yaml")), np.random.default_rng(0)
+    assert len(reach.pinned) == 1 and len(reach.pitched) == 1  # mirrored feet; the head rides the chest
+    assert np.degrees(next(iter(reach.pitched.values()))) == pytest.approx(25.0, abs=1.0)
+    offset = lambda x: reach.com_offset(x) ** 2
+    high = reach.solve(offset, 0.80, 6, rng)
+    assert reach.pelvis_z(high.x) == pytest.approx(0.80, abs=1e-3)
+    assert np.abs(reach.locks(high.x)).max() < 1e-3 and reach.clearance(high.x) > -1e-3
+    assert abs(reach.com_offset(high.x)) < 0.02
+    low = reach.solve(offset, 0.44, 6, rng)
+    assert abs(reach.com_offset(low.x)) > 0.1

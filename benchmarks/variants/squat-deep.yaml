@@ -1,9 +1,9 @@
 # squat-deep — presets/squat.yaml with two tolerances retuned, for its deepest
-# commanded heights (docs/results.md, squat). With the feet flat and the chest held
-# at its crouch pitch (the lock), the joint ranges allow a pelvis at 0.44 m only with
-# the centre of mass 0.17 m off the feet, at 0.40 m only about 0.4 m off
-# (benchmarks/squat_reach.py). There the preset's CoMHorDistToFeet (tol 0.05..0.3 m)
-# pays 27% and 0% of its priority, while its height error term (tol 0.04..0.8 m)
+# commanded heights (docs/results.md, squat). With the preset's locks (the chest held
+# at its crouch pitch, the ankles pinned where the crouch put them) and the joint
+# ranges, a pelvis at 0.52 m needs the centre of mass 0.11 m off the feet, at 0.44 m
+# about 0.47 m off (benchmarks/squat_reach.py). The preset's CoMHorDistToFeet (tol
+# 0.05..0.3 m) pays nothing there, while its height error term (tol 0.04..0.8 m)
 # still pays 73% at 0.15 m off: sitting at 0.55 m scores more than going down. Here
 # the CoM term grades out to 0.6 m and the error term to 0.4 m, priorities unchanged
 # (the seed's method: tune tolerances, not weights).
