@@ -57,15 +57,25 @@ class Reach:
                                               for q in self.pinned.values()):
                 self.pinned[self.body(b)] = point
         # a rotation-locked body under a rotation-locked parent (the head under the
-        # chest) moves with it here: its own joints are not varied
+        # chest) keeps its joints at their initial angles, as the built model does
+        parent = lambda b: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY,
+                                             m.body_parentid[self.body(b)])
+        frozen = {b for b, k in kinds.items()
+                  if "rotation" in k and "rotation" in kinds.get(parent(b), ())}
         self.pitched = {self.body(b): self._pitch(self.body(b))
-                        for b, k in kinds.items() if "rotation" in k
-                        and "rotation" not in kinds.get(mujoco.mj_id2name(
-                            m, mujoco.mjtObj.mjOBJ_BODY, m.body_parentid[self.body(b)]), ())}
+                        for b, k in kinds.items() if "rotation" in k and b not in frozen}
         self.root_qpos = d.qpos[:7].copy()
+
+        def trunk_range(n):
+            j = self.jnt(n)
+            if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.jnt_bodyid[j]) in frozen:
+                q = float(d.qpos[m.jnt_qposadr[j]])
+                return (q, q)
+            return tuple(m.jnt_range[j])
+
         self.bounds = [(-1.0, 1.0), (0.0, 1.5), (-np.pi / 2, np.pi / 2)] + \
             [tuple(m.jnt_range[self.jnt("left_" + n)]) for n in SIDE_DOFS] + \
-            [tuple(m.jnt_range[self.jnt(n)]) for n in TRUNK_DOFS]
+            [trunk_range(n) for n in TRUNK_DOFS]
 
     def _pitch(self, b) -> float:
         xmat = self.d.xmat[b]
