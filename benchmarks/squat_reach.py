@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import sys
 from pathlib import Path
 
 import mujoco
@@ -149,8 +150,17 @@ def main(argv=None) -> int:
     p.add_argument("--starts", type=int, default=40)
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
-    reach, rng = Reach(spec_lib.load(args.spec)), np.random.default_rng(args.seed)
+    try:
+        spec = spec_lib.load(args.spec)
+    except (OSError, spec_lib.SpecError) as err:
+        print(f"error: {args.spec}: {err}", file=sys.stderr)
+        return 2
+    reach, rng = Reach(spec), np.random.default_rng(args.seed)
     low = reach.solve(reach.pelvis_z, None, args.starts, rng)
+    if low is None:
+        print(f"error: no pose keeps the locks of {args.spec} (tried {args.starts} starts)",
+              file=sys.stderr)
+        return 1
     print(f"lowest pelvis the locks and joint ranges allow: {reach.pelvis_z(low.x):.3f} m "
           f"(CoM {reach.com_offset(low.x):+.3f} m from the feet)")
     print("| pelvis height (m) | CoM off the feet, at least (m) |")
