@@ -246,9 +246,10 @@ def test_episode_metrics_read_the_stairs_and_doors_scenes():
 
 
 def test_squat_reach_bounds_the_deep_squat():
-    """benchmarks/squat_reach.py on the squat preset: a pose it returns keeps the
-    locks (ankles pinned, chest pitch held) and stays above the ground; standing
-    tall keeps the CoM over the feet, a deep squat cannot (docs/results.md, squat)."""
+    """benchmarks/squat_reach.py on the first squat preset (chest locked): a pose it
+    returns keeps the locks (ankles pinned, chest pitch held) and stays above the
+    ground; standing tall keeps the CoM over the feet, a deep squat cannot
+    (docs/results.md, squat)."""
     import importlib.util
     from pathlib import Path
 
@@ -260,7 +261,8 @@ def test_squat_reach_bounds_the_deep_squat():
     mod_spec = importlib.util.spec_from_file_location("squat_reach", root / "benchmarks" / "squat_reach.py")
     reach_mod = importlib.util.module_from_spec(mod_spec)
     mod_spec.loader.exec_module(reach_mod)
-    reach, rng = reach_mod.Reach(spec_lib.load(root / "presets" / "squat.yaml")), np.random.default_rng(0)
+    first = spec_lib.load(root / "benchmarks" / "variants" / "squat-first.yaml")
+    reach, rng = reach_mod.Reach(first), np.random.default_rng(0)
     assert len(reach.pinned) == 1 and len(reach.pitched) == 1  # mirrored feet; the head rides the chest
     assert np.degrees(next(iter(reach.pitched.values()))) == pytest.approx(25.0, abs=1.0)
     offset = lambda x: reach.com_offset(x) ** 2

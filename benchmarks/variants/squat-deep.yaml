@@ -1,5 +1,5 @@
-# squat-deep — presets/squat.yaml with two tolerances retuned, for its deepest
-# commanded heights (docs/results.md, squat). With the preset's locks (the chest held
+# squat-deep — squat-first.yaml (the first squat preset) with two tolerances
+# retuned, for its deepest commanded heights (docs/results.md, squat). With its locks (the chest held
 # at its crouch pitch, the ankles pinned where the crouch put them) and the joint
 # ranges, a pelvis at 0.52 m needs the centre of mass 0.11 m off the feet, at 0.44 m
 # about 0.47 m off (benchmarks/squat_reach.py). The preset's CoMHorDistToFeet (tol

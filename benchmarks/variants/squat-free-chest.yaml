@@ -1,6 +1,6 @@
 # squat-free-chest — the seed's final squat (§5.2.4: "a new test without the
 # artificial constraints of the hands and the chest", with CoMHorDistToFeet added):
-# presets/squat.yaml without the chest's rotation lock, and with squat-deep's
+# squat-first.yaml (the first squat preset) without the chest's rotation lock, and with squat-deep's
 # tolerances (CoMHorDistToFeet graded to 0.6 m, the height error to 0.4 m).
 # benchmarks/squat_reach.py: with the chest locked at its crouch pitch, a pelvis at
 # 0.44 m needs the centre of mass about 0.47 m off the feet; with the chest free,
