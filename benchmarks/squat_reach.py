@@ -15,7 +15,6 @@ Several random starts of SLSQP, best kept.
 from __future__ import annotations
 
 import argparse
-import itertools
 import sys
 from pathlib import Path
 
@@ -24,13 +23,12 @@ import numpy as np
 from scipy.optimize import minimize
 
 from anima import spec as spec_lib
-from anima.physics.model import build
+from anima.physics.model import build, character_geoms, geom_low_points
 
 ROOT = Path(__file__).resolve().parent.parent
 # sagittal DoFs, both sides alike
 SIDE_DOFS = ("thigh_flex", "shin_flex", "foot_flex", "upper_arm_flex", "forearm_flex")
 TRUNK_DOFS = ("spine_flex", "chest_flex", "head_flex")
-CORNERS = np.array(list(itertools.product((-1, 1), repeat=3)), float)
 
 
 class Reach:
@@ -45,9 +43,7 @@ class Reach:
         self.body = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
         self.root = self.body(char.root)
         self.feet = [self.body(f"{s}_foot") for s in ("left", "right")]
-        names = set(char.bodies)
-        self.geoms = [g for g in range(m.ngeom) if m.geom_contype[g]
-                      and mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g]) in names]
+        self.geoms = character_geoms(m, [self.body(b) for b in char.bodies])
         d.qpos[:] = lay.qpos0
         mujoco.mj_kinematics(m, d)
         kinds = dict(spec.locks or {})
@@ -116,17 +112,7 @@ class Reach:
     def clearance(self, x) -> float:
         """The character's lowest point (>= 0: nothing below the ground)."""
         self.pose(x)
-        return min(self._lowest(g) for g in self.geoms)
-
-    def _lowest(self, g) -> float:
-        m, d = self.m, self.d
-        z, rot, size = d.geom_xpos[g][2], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
-        kind = m.geom_type[g]
-        if kind == mujoco.mjtGeom.mjGEOM_BOX:
-            return float(z + (rot @ (CORNERS * size).T)[2].min())
-        if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # radius, half-length along local z
-            return float(z - abs(rot[2, 2]) * size[1] - size[0])
-        return float(z - size[0])  # sphere
+        return float(geom_low_points(self.m, self.d, self.geoms)[:, 2].min())
 
     def solve(self, objective, height: float | None, starts: int, rng):
         cons = [{"type": "eq", "fun": self.locks},

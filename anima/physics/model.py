@@ -115,7 +115,7 @@ def _check_locks(character: Character, locks) -> dict[str, tuple[str, ...]]:
     return out
 
 
-def _geom_low_points(m: mujoco.MjModel, d: mujoco.MjData, geom_ids) -> np.ndarray:
+def geom_low_points(m: mujoco.MjModel, d: mujoco.MjData, geom_ids) -> np.ndarray:
     """(n, 3): candidate lowest surface points of the given geoms, world frame:
     box corners, capsule/cylinder end points lowered by the radius, sphere bottoms;
     for other shapes the bounding sphere's bottom."""
@@ -189,7 +189,7 @@ def build(character: Character, *, scene: str = "flat", scene_options: Mapping |
     d0 = mujoco.MjData(m0)
     d0.qpos[:] = qpos
     mujoco.mj_kinematics(m0, d0)
-    pts = _geom_low_points(m0, d0, character_geoms(m0, body_ids))
+    pts = geom_low_points(m0, d0, character_geoms(m0, body_ids))
     clearance = pts[:, 2] - scenes.ground_height(features, pts[:, 0], pts[:, 1])
     qpos[ra + 2] -= clearance.min()
     d0.qpos[:] = qpos
