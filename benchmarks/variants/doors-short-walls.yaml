@@ -1,0 +1,18 @@
+# doors-short-walls — the doors preset at the stairs run's 0.8 m/s with walls 6 m wide
+# (3 m either side of the course). The blind runner learned to run around them:
+# at 10M decisions 10 of 16 simulations ended 3.8-9 m to the side, 0.83 openings
+# passed per episode. presets/doors.yaml has walls 40 m wide.
+# doors — the seed's §5.6.2, Figures 54-55: the reference run through walls with
+# door openings (1 m wide, every 4 m, the first 3 m ahead), set up "da mesma forma"
+# as the stairs run (§5.6.1): CoMVelX tol_max 2 (seed units -> 0.8 m/s at 0.4 m per
+# unit) and every pair antisymmetric. (The first doors preset kept the reference
+# run's 2.0 m/s: benchmarks/variants/doors-first.yaml.)
+character: walker
+scene: {type: doors, walls: 3, spacing: 4.0, start: 3.0, door_width: 1.0}
+initial_pose: stand
+rewards:
+  - {label: CoMVelX, objective: maximize, tol_min: 0.0, tol_max: 0.8, priority: 0.4}
+  - {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 2.0, priority: 0.1}
+symmetry: {thighs: A, shins: A, feet: A, arms: A, forearms: A}
+termination: {max_seconds: 15.0}
+training: {preset: fast}
