@@ -177,7 +177,7 @@ def _headline(result: dict) -> dict:
     for k, v in (result.get("means") or {}).items():
         row[f"mean/{k}"] = v
     gait = result.get("gait") or {}
-    for k in ("contact_correlation", "lead_consistency", "phase_offset"):
+    for k in ("contact_correlation", "lead_consistency", "phase_offset", "flight_fraction"):
         row[k] = gait.get(k)
     return row
 
@@ -339,6 +339,7 @@ TABLE_ROWS = (
     ("contact_correlation", "L/R foot-contact correlation", "{:+.2f}"),
     ("phase_offset", "touchdown phase offset (0.5 alternating, 0 together)", "{:.2f}"),
     ("lead_consistency", "lead consistency (1: the same foot lands first every stride)", "{:.2f}"),
+    ("flight_fraction", "time with both feet off the ground (fraction)", "{:.2f}"),
 )
 
 
