@@ -1,0 +1,8 @@
+character: walker
+scene: {type: doors, wall_width: 40.0}
+rewards:
+- {label: CoMVelX, objective: maximize, tol_min: 0.0, tol_max: 0.8, priority: 0.4}
+- {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 2.0, priority: 0.1}
+symmetry: {thighs: A, shins: A, feet: A, arms: A, forearms: A}
+termination: {max_seconds: 15.0}
+training: {preset: fast}
