@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from anima import scenes
 from anima.errors import UsageError
 
 WIDTH, HEIGHT = 640, 480
@@ -109,9 +110,8 @@ class Renderer:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         st = env.static
         self.camera.trackbodyid = int(st.layout.body_ids[st.root])
-        # from the side; from above and behind where walls would hide the character
-        view = (5.0, 15.0, -50.0) if env.spec.scene.type == "doors" else (3.5, 120.0, -15.0)
-        self.camera.distance, self.camera.azimuth, self.camera.elevation = view
+        self.camera.distance, self.camera.azimuth, self.camera.elevation = \
+            scenes.camera_view(env.spec.scene.type)
         self.viewport = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), np.uint8)
         self._mj = mujoco

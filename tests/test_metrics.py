@@ -12,6 +12,7 @@ from anima.cli import main
 from anima.env import Env
 
 from _runs import make_run
+from _scripts import ROOT, load_benchmark
 
 
 def square(n, period, shift=0, duty=0.5):
@@ -250,18 +251,8 @@ def test_squat_reach_bounds_the_deep_squat():
     returns keeps the locks (ankles pinned, chest pitch held) and stays above the
     ground; standing tall keeps the CoM over the feet, a deep squat cannot
     (docs/results.md, squat)."""
-    import importlib.util
-    from pathlib import Path
-
-    import numpy as np
-
-    from anima import spec as spec_lib
-
-    root = Path(__file__).resolve().parent.parent
-    mod_spec = importlib.util.spec_from_file_location("squat_reach", root / "benchmarks" / "squat_reach.py")
-    reach_mod = importlib.util.module_from_spec(mod_spec)
-    mod_spec.loader.exec_module(reach_mod)
-    first = spec_lib.load(root / "benchmarks" / "variants" / "squat-first.yaml")
+    reach_mod = load_benchmark("squat_reach")
+    first = spec_lib.load(ROOT / "benchmarks" / "variants" / "squat-first.yaml")
     reach, rng = reach_mod.Reach(first), np.random.default_rng(0)
     assert len(reach.pinned) == 1 and len(reach.pitched) == 1  # mirrored feet; the head rides the chest
     assert np.degrees(next(iter(reach.pitched.values()))) == pytest.approx(25.0, abs=1.0)

@@ -47,6 +47,18 @@ SCENES: dict[str, dict[str, float | int]] = {
     },
 }
 
+# scene name -> the tracking camera of ``anima render`` (distance m, azimuth and
+# elevation deg): from the side, or from above and behind where walls taller than the
+# character would hide it
+VIEWS: dict[str, tuple[float, float, float]] = {"doors": (5.0, 15.0, -50.0)}
+SIDE_VIEW = (3.5, 120.0, -15.0)
+
+
+def camera_view(name: str) -> tuple[float, float, float]:
+    """(distance, azimuth, elevation) of the render camera that tracks the pelvis."""
+    return VIEWS.get(name, SIDE_VIEW)
+
+
 # lower bounds of the numeric options (inclusive unless noted in _POSITIVE)
 _POSITIVE = {"step_depth", "steps", "width", "landing", "walls", "spacing",
              "door_width", "wall_height", "wall_width", "thickness"}
