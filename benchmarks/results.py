@@ -209,9 +209,9 @@ def cmd_compare(args) -> int:
         summary = {}
         for k in keys:
             vals = [r[k] for r in rows if r.get(k) is not None]
-            if vals:
+            if vals:  # runs keeps one entry per seed, None where that seed has no value
                 summary[k] = {"mean": float(np.mean(vals)), "std": float(np.std(vals)),
-                              "runs": vals}
+                              "runs": [r.get(k) for r in rows]}
         table["presets"][name] = summary
     if args.only_seed is not None:
         return 0
@@ -356,7 +356,7 @@ def cmd_table(args) -> int:
             if row is None:
                 cells.append("–")
                 continue
-            runs = ", ".join(fmt.format(v) for v in row["runs"])
+            runs = ", ".join("–" if v is None else fmt.format(v) for v in row["runs"])
             cells.append(f"{fmt.format(row['mean'])} ± {row['std']:.2g} ({runs})")
         if any(c != "–" for c in cells):
             print(f"| {what} | " + " | ".join(cells) + " |")
