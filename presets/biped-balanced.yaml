@@ -1,4 +1,4 @@
-# biped-balanced — the seed's §5.5.1: the velocity run with the symmetry of the
+# biped-balanced — the seed's §5.5.1, Figures 52-53: the velocity run with the symmetry of the
 # biped preset and the spine, chest and head rotation locked to the world
 # (artificial balance: steadier runs, tighter tracking). A lock holds the body's
 # orientation in the initial pose; the seed used a forward-leaning running pose

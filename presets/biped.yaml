@@ -1,4 +1,4 @@
-# biped — the seed's §5.4.1, Figures 46-47: the reference run (§5.2.1) with every pair antisymmetric: the traditional biped run.
+# biped — the seed's §5.4.1, Figures 44 and 46: the reference run (§5.2.1) with every pair antisymmetric: the traditional biped run.
 # Gaits come from the symmetry alone; rewards are reference-run's (scaled by 0.4 m per unit).
 character: walker
 scene: {type: flat}

@@ -1,4 +1,4 @@
-# gallop-balanced — the seed's §5.5.3: the velocity run with the symmetry of the
+# gallop-balanced — the seed's §5.5.3, Figure 55: the velocity run with the symmetry of the
 # gallop preset and the spine, chest and head rotation locked to the world
 # (artificial balance: steadier runs, tighter tracking). A lock holds the body's
 # orientation in the initial pose; the seed used a forward-leaning running pose

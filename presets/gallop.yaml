@@ -1,4 +1,4 @@
-# gallop — the seed's §5.4.3, Figures 50-51: the reference run (§5.2.1) with thighs antisymmetric, shins, arms and forearms symmetric: the gallop.
+# gallop — the seed's §5.4.3, Figures 49-51: the reference run (§5.2.1) with thighs antisymmetric, shins, arms and forearms symmetric: the gallop.
 # Gaits come from the symmetry alone; rewards are reference-run's (scaled by 0.4 m per unit).
 character: walker
 scene: {type: flat}

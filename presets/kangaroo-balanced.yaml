@@ -1,4 +1,4 @@
-# kangaroo-balanced — the seed's §5.5.2: the velocity run with the symmetry of the
+# kangaroo-balanced — the seed's §5.5.2, Figure 54: the velocity run with the symmetry of the
 # kangaroo preset and the spine, chest and head rotation locked to the world
 # (artificial balance: steadier runs, tighter tracking). A lock holds the body's
 # orientation in the initial pose; the seed used a forward-leaning running pose

@@ -1,4 +1,4 @@
-# kangaroo — the seed's §5.4.2, Figures 48-49: the reference run (§5.2.1) with every pair symmetric: the kangaroo hop.
+# kangaroo — the seed's §5.4.2, Figures 47-48: the reference run (§5.2.1) with every pair symmetric: the kangaroo hop.
 # Gaits come from the symmetry alone; rewards are reference-run's (scaled by 0.4 m per unit).
 character: walker
 scene: {type: flat}

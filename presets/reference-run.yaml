@@ -1,4 +1,4 @@
-# reference-run — the seed's §5.2.1, Figure 30: ML-Agents' Walker run in the
+# reference-run — the seed's §5.2.1, Figures 30-31: ML-Agents' Walker run in the
 # conditional-reward format. Seed values are in Unity Walker units (the Walker's
 # pelvis stands at about 2.5 units, the top of the seed's squat range; ours at
 # 1.0 m): lengths and speeds are scaled by 0.4 m per unit. Maximize CoMVelX

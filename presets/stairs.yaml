@@ -1,4 +1,4 @@
-# stairs — the seed's §5.6.1, Figures 52-53: the reference run on stairs, CoMVelX
+# stairs — the seed's §5.6.1, Figure 56: the reference run on stairs, CoMVelX
 # tol_max 2 (seed units -> 0.8 m/s at 0.4 m per unit), every pair antisymmetric. Steps of 0.1 m
 # rise and 0.4 m run, starting 2 m ahead, 40 m wide, then a 40 m landing: a course a
 # blind runner does not leave in an episode (the first, 4 m x 4 m, is

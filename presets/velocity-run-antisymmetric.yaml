@@ -1,4 +1,4 @@
-# velocity-run-antisymmetric — the seed's §5.2.3, Figures 34-36: the velocity run
+# velocity-run-antisymmetric — the seed's §5.2.3, Figures 34-35: the velocity run
 # (§5.2.2, see velocity-run.yaml for the scaling of the seed's values) with every
 # limb pair antisymmetric, for coordinated arms while the speed follows the slider.
 character: walker

@@ -1,4 +1,4 @@
-# velocity-run — the seed's §5.2.2, Figures 31-33: forward speed follows a slider.
+# velocity-run — the seed's §5.2.2, Figures 32-33: forward speed follows a slider.
 # The seed swept CoMVelX over [0, 7] Walker units/s; we sweep 0..3 m/s (the
 # experiments issue's bar). Its error term used tol 0.1..5 p 0.4 (scaled:
 # 0.04..2.0 m/s). The head term is the reference run's. No reward is put on

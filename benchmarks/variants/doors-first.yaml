@@ -2,7 +2,7 @@
 # reference run's CoMVelX tol_max 2.0 m/s (5 seed units). It runs at 1.9 m/s and
 # passes 1.04 openings at 10M decisions. presets/doors.yaml takes the stairs run's
 # tol_max 2 seed units (0.8 m/s), as the seed's §5.6.2 repeats §5.6.1 "da mesma forma".
-# doors — the seed's §5.6.2, Figures 54-55: the reference run through walls with
+# doors — the seed's §5.6.2, Figure 57: the reference run through walls with
 # door openings (1 m wide, every 4 m, the first 3 m ahead); every pair
 # antisymmetric as in the stairs run.
 character: walker

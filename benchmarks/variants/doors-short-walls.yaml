@@ -2,7 +2,7 @@
 # (3 m either side of the course). The blind runner learned to run around them:
 # at 10M decisions 10 of 16 simulations ended 3.8-9 m to the side, 0.83 openings
 # passed per episode. presets/doors.yaml has walls 40 m wide.
-# doors — the seed's §5.6.2, Figures 54-55: the reference run through walls with
+# doors — the seed's §5.6.2, Figure 57: the reference run through walls with
 # door openings (1 m wide, every 4 m, the first 3 m ahead), set up "da mesma forma"
 # as the stairs run (§5.6.1): CoMVelX tol_max 2 (seed units -> 0.8 m/s at 0.4 m per
 # unit) and every pair antisymmetric. (The first doors preset kept the reference

@@ -2,7 +2,7 @@
 # seed's first squat locks (head and chest rotation, feet translation) with its final
 # CoMHorDistToFeet term, tol 0.05..0.3 m. It bottoms out at about 0.55 m (14/16
 # heights within 8 cm). presets/squat.yaml is squat-loose-balance.
-# squat — the seed's §5.2.4, Figures 37-40: pelvis height follows a slider.
+# squat — the seed's §5.2.4, Figures 36-38: pelvis height follows a slider.
 # Seed: PelvisHeight [1.0, 2.5] units -> 0.4..1.0 m (0.4 m per unit: our pelvis
 # stands at 1.0 m); minimize AngVelSumMag 0..50 p 0.1 (rad/s, unscaled);
 # minimize CoMHorDistToFeet (seed tolerance not given: 0.05..0.3 m, p 0.2);
