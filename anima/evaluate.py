@@ -180,6 +180,12 @@ def format_table(result: dict) -> str:
         if gait.get("phase_offset") is not None:
             lines.append(f"  touchdown phase       {gait['phase_offset']:.2f} of a stride apart "
                          f"(0.5 alternating, 0 together; {gait['phase_strides']} strides)")
+        if gait.get("footfalls", {}).get("left"):
+            ff = gait["footfalls"]
+            lines.append(f"  footfalls             # on the ground, . in the air, one mark per "
+                         f"{ff['step_s']:g} s ({len(ff['left']) * ff['step_s']:g} s after settling)")
+            lines.append(f"    L {ff['left']}")
+            lines.append(f"    R {ff['right']}")
     if result.get("means"):
         lines.append("  means after settling  " + ", ".join(
             f"{k} {v:.3f}" for k, v in result["means"].items() if v is not None))

@@ -25,6 +25,10 @@ takes one episode's trace after the settling time and returns plain numbers;
   alternating run with 59% flight and no double support has a correlation of only
   −0.26, and a phase offset of 0.5.
 - **flight fraction**: the share of steps with neither foot on the ground.
+- **footfalls**: a gait diagram of the longest episode's first
+  :data:`FOOTFALL_S` settled seconds, one mark per control step and foot
+  (``#`` on the ground, ``.`` in the air), so a run, a skip and a hop can be told
+  apart by eye.
 - **means**: the mean of each of :data:`MEAN_LABELS` over the settled steps (arm
   angular speed for the antisymmetry claim, whole-body angular speed, forward
   speed, torso uprightness).
@@ -47,6 +51,12 @@ GAIT_LABELS = ("LeftFootContact", "RightFootContact")
 # claims: antisymmetry calms the arms, locks steady the run)
 MEAN_LABELS = ("ArmAngVelSumMag", "AngVelSumMag", "CoMVelX", "TorsoUpright", "HeadHeightRelFeet")
 PAIR_WINDOW_S = 0.5
+FOOTFALL_S = 3.0
+
+
+def footfall_marks(contact: np.ndarray) -> str:
+    """A 0/1 contact series as a gait-diagram line: ``#`` on the ground, ``.`` in the air."""
+    return "".join("#" if c > 0.5 else "." for c in np.asarray(contact))
 
 
 def gait_labels(spec) -> tuple[str, ...]:
@@ -138,12 +148,15 @@ def episode_metrics(trace: Mapping[str, np.ndarray], spec, ctrl_dt: float,
     right = np.asarray(trace["RightFootContact"])[settle_steps:]
     lf, rf = lead_counts(left, right, max(1, int(round(PAIR_WINDOW_S / ctrl_dt))))
     phases = phase_offsets(left, right)
+    footfall_steps = max(1, int(round(FOOTFALL_S / ctrl_dt)))
     out = {
         "correlation": contact_correlation(left, right),
         "left_first": lf, "right_first": rf,
         "phase_sum": float(phases.sum()), "phase_strides": len(phases),
         "flight_steps": int(np.sum((np.asarray(left) < 0.5) & (np.asarray(right) < 0.5))),
         "steps": len(left),
+        "footfalls": {"left": footfall_marks(left[:footfall_steps]),
+                      "right": footfall_marks(right[:footfall_steps]), "step_s": ctrl_dt},
         "sums": {n: float(np.sum(np.asarray(trace[n])[settle_steps:])) for n in MEAN_LABELS
                  if n in trace},
     }
@@ -183,6 +196,9 @@ def summarize(episodes: list[dict]) -> dict:
         "phase_strides": strides,
         "flight_fraction": sum(e["flight_steps"] for e in episodes) / steps if steps else 0.0,
     }
+    if "footfalls" in episodes[0]:
+        out["gait"]["footfalls"] = max((e["footfalls"] for e in episodes),
+                                       key=lambda f: len(f["left"]))
     names = episodes[0].get("sums", {})
     out["means"] = {n: (sum(e["sums"][n] for e in episodes) / steps if steps else None)
                     for n in names}

@@ -58,6 +58,37 @@ def test_phase_offset_tells_a_run_from_a_skip_and_a_hop_whatever_the_flight():
     assert metrics.summarize(rows)["gait"]["phase_strides"] == 18  # 19 left touchdowns
 
 
+def test_an_alternating_run_reads_minus_d_over_1_minus_d_the_bar_needs_a_third_on_the_ground():
+    # docs/results.md (biped): with no double support and duty d per foot, a perfect
+    # alternation's correlation is -d / (1 - d); -0.5 needs d >= 1/3 (flight <= 1/3)
+    for duty in (1 / 6, 0.25, 1 / 3, 0.5):  # 4, 6, 8 and 12 steps of 24
+        left = square(1200, 24, duty=duty)
+        right = square(1200, 24, duty=duty, shift=12)
+        assert metrics.contact_correlation(left, right) == pytest.approx(-duty / (1 - duty), abs=1e-9)
+
+
+def test_footfalls_draw_the_longest_episodes_first_settled_seconds(run_dir):
+    flat = spec_lib.loads("rewards: [{label: CoMVelX, objective: maximize, tol_min: 0, "
+                          "tol_max: 2, priority: 0.4}]\n")
+    long = {"LeftFootContact": square(400, 8, duty=0.25),
+            "RightFootContact": square(400, 8, duty=0.25, shift=4)}
+    short = {"LeftFootContact": np.ones(10), "RightFootContact": np.zeros(10)}
+    rows = [metrics.episode_metrics(short, flat, 0.025),
+            metrics.episode_metrics(long, flat, 0.025, settle_steps=40)]
+    ff = metrics.summarize(rows)["gait"]["footfalls"]
+    assert ff["step_s"] == 0.025 and len(ff["left"]) == len(ff["right"]) == 120  # 3 s
+    assert ff["left"].startswith("##......##......") and ff["right"].startswith("....##......##..")
+    # anima eval prints the diagram under the gait figures (the untrained run falls
+    # within the settling second, so its own diagram is empty and not printed)
+    result = evaluate.evaluate(policy_lib.load(run_dir), episodes=2, seconds=1.0)
+    assert "footfalls" not in evaluate.format_table(result)
+    result["gait"]["footfalls"] = ff
+    lines = evaluate.format_table(result).splitlines()
+    k = next(i for i, line in enumerate(lines) if line.strip().startswith("footfalls"))
+    assert "one mark per 0.025 s (3 s after settling)" in lines[k]
+    assert lines[k + 1] == "    L " + ff["left"] and lines[k + 2] == "    R " + ff["right"]
+
+
 def test_summary_of_a_gallop_and_of_a_biped_run():
     gallop = [{"correlation": 0.3, "left_first": 20, "right_first": 0, "flight_steps": 10,
                "steps": 100, "sums": {"ArmAngVelSumMag": 250.0}},
