@@ -7,6 +7,7 @@
     python benchmarks/results.py report NAME [NAME ...] [--out docs/results]
     python benchmarks/results.py compare NAME [NAME ...] --seeds 3 --steps N [--runs DIR]
     python benchmarks/results.py table docs/results/compare-NAME1-NAME2.json
+    python benchmarks/results.py merge A.json B.json [...] --into C.json
 
 ``train`` runs ``anima train presets/NAME.yaml --run-dir RUNS/NAME`` (resuming
 when the run directory has a checkpoint) and appends the wall time, steps and
@@ -21,9 +22,12 @@ preset with seeds 0..K-1 for the same steps (RUNS/compare/NAME-sK, resumed when
 interrupted), evaluates each like ``eval`` and writes OUT/compare-NAME1-NAME2.json
 with every run's numbers and the per-preset mean and spread (each run's eval is
 cached in its eval.json; ``--only-seed K`` trains and evaluates one seed and writes
-no table, so that two workers can fill the runs in parallel). NAME is a preset, or
+no table, so that two workers can fill the runs in parallel; ``--first-seed K``
+runs seeds K..K+N-1, to add seeds to a comparison). NAME is a preset, or
 a head-to-head variant in benchmarks/variants/NAME.yaml. ``table`` prints a compare
 JSON as a markdown table: mean ± standard deviation over the seeds, then each run.
+``merge`` joins compare JSONs of the same steps and presets (other seeds) into one,
+each run in its file's order, mean and spread over them all.
 """
 
 from __future__ import annotations
@@ -183,13 +187,13 @@ def _headline(result: dict) -> dict:
 
 
 def cmd_compare(args) -> int:
-    import numpy as np
-
     runs = Path(args.runs) / "compare"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    table: dict = {"steps": args.steps, "seeds": args.seeds, "presets": {}}
-    seeds = range(args.seeds) if args.only_seed is None else [args.only_seed]
+    seeds = (range(args.first_seed, args.first_seed + args.seeds) if args.only_seed is None
+             else [args.only_seed])
+    table: dict = {"steps": args.steps, "seeds": len(seeds), "seed_ids": list(seeds),
+                   "presets": {}}
     for name in args.names:
         rows = []
         for seed in seeds:
@@ -206,18 +210,51 @@ def cmd_compare(args) -> int:
         if args.only_seed is not None:
             continue
         keys = sorted({k for r in rows for k in r})
-        summary = {}
-        for k in keys:
-            vals = [r[k] for r in rows if r.get(k) is not None]
-            if vals:  # runs keeps one entry per seed, None where that seed has no value
-                summary[k] = {"mean": float(np.mean(vals)), "std": float(np.std(vals)),
-                              "runs": [r.get(k) for r in rows]}
-        table["presets"][name] = summary
+        table["presets"][name] = _summarize({k: [r.get(k) for r in rows] for k in keys})
     if args.only_seed is not None:
         return 0
     path = out / f"compare-{'-'.join(args.names)}.json"
     path.write_text(json.dumps(table, indent=2) + "\n")
     print(f"wrote {path}")
+    return 0
+
+
+def _summarize(runs: dict[str, list]) -> dict:
+    """Per key: mean and spread over the runs with a value, and every run (None where
+    that seed has no value, so that each run keeps its seed's place)."""
+    import numpy as np
+
+    summary = {}
+    for k, row in runs.items():
+        vals = [v for v in row if v is not None]
+        if vals:
+            summary[k] = {"mean": float(np.mean(vals)), "std": float(np.std(vals)), "runs": row}
+    return summary
+
+
+def cmd_merge(args) -> int:
+    """Join compare JSONs of the same steps and presets (other seeds) into ARGS.INTO."""
+    if not args.into:
+        print("merge: --into: give the JSON file to write", file=sys.stderr)
+        return 2
+    tables = [json.loads(Path(n).read_text()) for n in args.names]
+    first = tables[0]
+    for name, t in zip(args.names[1:], tables[1:]):
+        if t["steps"] != first["steps"] or list(t["presets"]) != list(first["presets"]):
+            print(f"merge: {name}: steps and presets must match {args.names[0]}'s "
+                  f"({first['steps']}, {', '.join(first['presets'])})", file=sys.stderr)
+            return 2
+    seed_ids = [s for t in tables for s in t.get("seed_ids", range(t["seeds"]))]
+    merged: dict = {"steps": first["steps"], "seeds": len(seed_ids), "seed_ids": seed_ids,
+                    "presets": {}}
+    for preset in first["presets"]:
+        keys = sorted({k for t in tables for k in t["presets"][preset]})
+        runs = {k: [v for t in tables
+                    for v in t["presets"][preset].get(k, {"runs": [None] * t["seeds"]})["runs"]]
+                for k in keys}
+        merged["presets"][preset] = _summarize(runs)
+    Path(args.into).write_text(json.dumps(merged, indent=2) + "\n")
+    print(f"wrote {args.into}")
     return 0
 
 
@@ -388,7 +425,7 @@ def main(argv=None) -> int:
     sub = p.add_subparsers(dest="command", required=True)
     for cmd, fn in (("train", cmd_train), ("eval", cmd_eval), ("plot", cmd_plot),
                     ("ship", cmd_ship), ("compare", cmd_compare), ("report", cmd_report),
-                    ("table", cmd_table)):
+                    ("table", cmd_table), ("merge", cmd_merge)):
         q = sub.add_parser(cmd)
         q.add_argument("names", nargs="+")
         q.add_argument("--runs", default=str(ROOT / "runs" / "results"))
@@ -400,6 +437,9 @@ def main(argv=None) -> int:
         q.add_argument("--only-seed", type=int, default=None,
                        help="compare: train and evaluate this one seed only (no table), "
                             "so that several workers can share the runs")
+        q.add_argument("--first-seed", type=int, default=0,
+                       help="compare: run seeds K..K+N-1 (to add seeds to a comparison)")
+        q.add_argument("--into", default=None, help="merge: the JSON file to write")
         q.set_defaults(func=fn)
     args = p.parse_args(argv)
     return args.func(args)
