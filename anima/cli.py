@@ -205,6 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sweep", default=None, metavar="LABEL",
                    help="hold each simulation at its own target, evenly over LABEL's trained "
                         "range (a scalar, or one coordinate as Label.x); reports tracking per value")
+    p.add_argument("--seed", type=int, default=0,
+                   help="the seed of the initial states and targets (default 0): the same seed "
+                        "gives the same numbers; another seed checks a result's spread")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_delegate("evaluate"))
 

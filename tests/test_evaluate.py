@@ -43,6 +43,18 @@ def test_eval_json_follows_the_contract(run_dir, capsys):
     assert out["simulations"] == 3 and out["steps"] == 3 * 80
 
 
+def test_eval_seed_changes_the_draws_and_repeats(run_dir, capsys):
+    def run(*extra):
+        assert main(["eval", str(run_dir), "--episodes", "3", "--seconds", "2", "--json",
+                     *extra]) == 0
+        return json.loads(capsys.readouterr().out)
+
+    base, again, other = run(), run("--seed", "0"), run("--seed", "7")
+    assert base["seed"] == 0 and other["seed"] == 7
+    assert again["tracking"] == base["tracking"] and again["rewards"] == base["rewards"]
+    assert other["tracking"] != base["tracking"]  # other initial states and targets
+
+
 class _ScriptedEnv:
     """Three simulations: the first falls at every 4th step, the second never ends
     (its episodes outlast the evaluation), the third reaches its time limit at step 10."""
