@@ -245,6 +245,10 @@ def cmd_merge(args) -> int:
                   f"({first['steps']}, {', '.join(first['presets'])})", file=sys.stderr)
             return 2
     seed_ids = [s for t in tables for s in t.get("seed_ids", range(t["seeds"]))]
+    if len(set(seed_ids)) != len(seed_ids):
+        print(f"merge: seed_ids: each seed may appear in one file only (got {seed_ids})",
+              file=sys.stderr)
+        return 2
     merged: dict = {"steps": first["steps"], "seeds": len(seed_ids), "seed_ids": seed_ids,
                     "presets": {}}
     for preset in first["presets"]:

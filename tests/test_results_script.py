@@ -88,3 +88,6 @@ def test_merge_joins_seeds_and_recomputes_the_spread(results, tmp_path, capsys):
     assert results.main(["merge", str(a), str(other), "--into", str(into)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"merge: {other}: steps and presets must match") and "\n" not in err
+    # the same seed twice would count one run as two
+    assert results.main(["merge", str(a), str(a), "--into", str(into)]) == 2
+    assert "each seed may appear in one file only" in capsys.readouterr().err
