@@ -233,7 +233,7 @@ def cli(args) -> int:
     if sweep is not None:
         sweep_values(pol.spec, sweep, 1)  # a bad label is a usage error before any work
     result = evaluate(pol, episodes=args.episodes, seconds=args.seconds, holds=holds, sweep=sweep,
-                      seed=getattr(args, "seed", SEED))
+                      seed=args.seed)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
