@@ -33,10 +33,10 @@ def _load_spec(path: str):
 
 
 def cmd_labels(args) -> int:
-    from anima import info
+    from anima import labels
 
     rows = [{"name": l.name, "kind": l.kind, "unit": l.unit, "description": l.description}
-            for l in info.REGISTRY.values()]
+            for l in labels.REGISTRY.values()]
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
@@ -47,31 +47,6 @@ def cmd_labels(args) -> int:
     return 0
 
 
-def check_report(spec) -> dict:
-    """What ``anima check --json`` prints: DESIGN §6's contract."""
-    from anima import env, symmetry
-
-    char = spec.character_desc
-    actions = symmetry.layout(char, spec.symmetry)
-    return {
-        "obs_dim": env.observation_size(spec),
-        "action_dim": actions.dim,
-        "full_action_dim": actions.full_dim,
-        "rewards": [
-            {"name": t.name, "label": t.label, "objective": t.objective, "tol_min": t.tol_min,
-             "tol_max": t.tol_max, "priority": t.priority, "auto": t.auto}
-            for t in spec.reward_terms()
-        ],
-        "realtime_info": [i.model_dump(mode="json") for i in spec.realtime_info],
-        "realtime_positions": [p.model_dump(mode="json") for p in spec.realtime_positions],
-        "symmetry": dict(spec.symmetry),
-        "locks": {b: list(k) for b, k in spec.locks.items()},
-        "scene": spec.scene.type,
-        "physics": spec.physics.model_dump(mode="json"),
-        "warnings": list(spec.warnings),
-    }
-
-
 def cmd_check(args) -> int:
     spec = _load_spec(args.spec)
     if (getattr(args, "backend", None) or spec.physics.backend) == "mjx":
@@ -80,7 +55,9 @@ def cmd_check(args) -> int:
         problems = mjx.spec_problems(spec)
         if problems:
             raise UsageError(f"{args.spec}: physics.backend mjx: {problems[0]}")
-    report = check_report(spec)
+    from anima import spec as spec_lib
+
+    report = spec_lib.check_report(spec)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0

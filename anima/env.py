@@ -30,9 +30,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from anima import info as info_lib
+from anima import labels as labels_lib
 from anima import observations, rewards, symmetry, targets
-from anima.info import Frame
+from anima.labels import Frame
 from anima.physics.cpu import STAGE_VEL, CpuBackend
 from anima.physics.model import Layout, build
 
@@ -134,8 +134,8 @@ def make_frame(raw, st: Static, action, prev_action) -> Frame:
 def _channels(st: Static, frame: Frame):
     """Current values of the real-time items: scalars [B, S], positions [B, P, 3], channels [B, C]."""
     b = frame.xpos.shape[0]
-    scal = [info_lib.REGISTRY[n].fn(frame) for n in st.scalar_labels]
-    pos = [info_lib.REGISTRY[n].fn(frame) for n in st.position_labels]
+    scal = [labels_lib.REGISTRY[n].fn(frame) for n in st.scalar_labels]
+    pos = [labels_lib.REGISTRY[n].fn(frame) for n in st.position_labels]
     scalars = jnp.stack(scal, -1) if scal else jnp.zeros((b, 0))
     positions = jnp.stack(pos, 1) if pos else jnp.zeros((b, 0, 3))
     return scalars, positions, jnp.concatenate([scalars, positions.reshape(b, -1)], -1)
@@ -183,17 +183,17 @@ def evaluate(st: Static, state: EnvState, raw, full_action):
     scalars, positions, chan = _channels(st, frame)
     errors = _errors(st, scalars, positions, target)
     # reward terms: manual ones read their label, auto ones their item's error
-    manual = [info_lib.REGISTRY[term.label].fn(frame) for term in st.terms if not term.auto]
+    manual = [labels_lib.REGISTRY[term.label].fn(frame) for term in st.terms if not term.auto]
     b = frame.xpos.shape[0]
     values = jnp.concatenate(
         [jnp.stack(manual, -1) if manual else jnp.zeros((b, 0)), errors], -1)
     terms, r_norm = rewards.evaluate_terms(values, st.term_table)
     fallen = jnp.zeros(b, bool)
     if st.head_below is not None:
-        fallen |= info_lib.REGISTRY["HeadHeightRelFeet"].fn(frame) < st.head_below
+        fallen |= labels_lib.REGISTRY["HeadHeightRelFeet"].fn(frame) < st.head_below
     fallen |= (frame.contact * st.forbidden).sum(-1) > 0
     truncated = (t >= st.max_steps) & ~fallen
-    rec = [jnp.reshape(info_lib.REGISTRY[n].fn(frame), (b, -1)) for n in st.record]
+    rec = [jnp.reshape(labels_lib.REGISTRY[n].fn(frame), (b, -1)) for n in st.record]
     recorded = jnp.concatenate(rec, -1) if rec else jnp.zeros((b, 0))
     new = state._replace(key=key, t=t, target=target, action=full_action, prev_action=state.action)
     return new, StepOut(terms.sum(-1), fallen, truncated, terms, r_norm, errors, chan, target,
@@ -232,7 +232,7 @@ class Env:
         three, ``Label.x`` / ``.y`` / ``.z``), for metrics beyond the rewards.
         ``backend``: "cpu" (mujoco.batch) or "mjx" (:mod:`anima.physics.mjx`; the
         spec's ``physics.backend`` picks the training backend, see anima.train)."""
-        unknown = [n for n in record if n not in info_lib.REGISTRY]
+        unknown = [n for n in record if n not in labels_lib.REGISTRY]
         if unknown:
             raise KeyError(f"unknown labels to record: {', '.join(unknown)}")
         self.spec = spec
@@ -274,7 +274,7 @@ class Env:
         )
         self.record_names = tuple(
             n2 for n in record for n2 in
-            ((f"{n}.{c}" for c in "xyz") if info_lib.REGISTRY[n].kind == "position" else (n,)))
+            ((f"{n}.{c}" for c in "xyz") if labels_lib.REGISTRY[n].kind == "position" else (n,)))
         self.obs_dim = observation_size(spec)
         self.action_dim = self.static.actions.dim
         self.full_action_dim = self.static.actions.full_dim

@@ -1,4 +1,4 @@
-"""Observations: what the policy sees, built from a :class:`anima.info.Frame`.
+"""Observations: what the policy sees, built from a :class:`anima.labels.Frame`.
 
 Everything is in the character's *heading frame* (the pelvis's yaw removed,
 origin under the pelvis), so that a policy does not depend on where it stands
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from anima.info import Frame
+from anima.labels import Frame
 
 PER_BODY = ("px", "py", "pz", "r00", "r10", "r20", "r01", "r11", "r21",
             "vx", "vy", "vz", "wx", "wy", "wz", "contact")

@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from anima import info, observations, rewards, rollout
+from anima import labels, observations, rewards, rollout
 from anima import spec as spec_lib
 from anima.env import Env, observation_size
 
@@ -87,7 +87,7 @@ realtime_positions:
 def _frame(xpos, xquat, b=1):
     nb = xpos.shape[1]
     z = jnp.zeros((b, nb, 3))
-    return info.Frame(xpos=xpos, xquat=xquat, xipos=xpos, linvel=z + jnp.array([1.0, 0, 0]),
+    return labels.Frame(xpos=xpos, xquat=xquat, xipos=xpos, linvel=z + jnp.array([1.0, 0, 0]),
                       angvel=z, com=xpos[:, 0], com_vel=jnp.zeros((b, 3)),
                       contact=jnp.zeros((b, nb)), q=jnp.zeros((b, 2)), qd=jnp.zeros((b, 2)),
                       torque=jnp.zeros((b, 2)), action=jnp.zeros((b, 3)),

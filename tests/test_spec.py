@@ -305,9 +305,9 @@ def test_warning_all_priorities_zero():
 def test_plugin_adds_a_label_a_reward_can_use():
     spec = S.loads("plugins: [my_labels.py]\nrewards: [{label: LeftHandX, objective: maximize,"
                    " tol_min: 0, tol_max: 1, priority: 0.5}]\n", DATA)
-    from anima import info
+    from anima import labels
 
-    assert info.REGISTRY["LeftHandX"].unit == "m"
+    assert labels.REGISTRY["LeftHandX"].unit == "m"
     assert spec.reward_terms()[0].name == "LeftHandX"
     assert S.loads(S.dump(spec), DATA) == spec
 

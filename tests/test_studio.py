@@ -203,7 +203,7 @@ def test_check_ok_is_check_report(env):
     client, _, _ = env
     r = client.post("/api/check", json=SPEC)
     assert r.status_code == 200
-    assert r.json() == json.loads(json.dumps(cli_lib.check_report(spec_lib.from_dict(SPEC))))
+    assert r.json() == json.loads(json.dumps(spec_lib.check_report(spec_lib.from_dict(SPEC))))
     r = client.post("/api/check", content="rewards: [", headers={"content-type": "application/yaml"})
     assert r.status_code == 422 and r.json()["error"].startswith("invalid YAML")
     assert client.post("/api/check", content="{not json").status_code == 400

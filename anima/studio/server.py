@@ -110,9 +110,7 @@ def _folder(path: Path):
 
 
 def _report(spec) -> dict:
-    from anima.cli import check_report
-
-    return check_report(spec)
+    return spec_lib.check_report(spec)
 
 
 def _character_json(char) -> dict:
@@ -217,10 +215,10 @@ def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
     # -- reference data ---------------------------------------------------------
 
     async def labels(request):
-        from anima import info
+        from anima import labels
 
         return JSONResponse([{"name": l.name, "kind": l.kind, "unit": l.unit,
-                              "description": l.description} for l in info.REGISTRY.values()])
+                              "description": l.description} for l in labels.REGISTRY.values()])
 
     def _named_character(request):
         from anima import characters

@@ -1,6 +1,6 @@
 """Test plugin: adds one scalar and one position label to the info registry."""
 
-from anima.info import label
+from anima.labels import label
 
 
 @label(unit="m", description="Forward (world x) position of the left hand")

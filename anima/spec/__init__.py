@@ -282,9 +282,9 @@ def _scene_table() -> tuple[dict[str, dict[str, float | int]], Any]:
 
 
 def _registry() -> dict:
-    from anima import info
+    from anima import labels
 
-    return info.REGISTRY
+    return labels.REGISTRY
 
 
 # --------------------------------------------------------------------------
@@ -644,7 +644,7 @@ class Spec(_Model):
     @field_validator("plugins", mode="after")
     @classmethod
     def _load_plugins(cls, value: tuple[str, ...], info: ValidationInfo) -> tuple[str, ...]:
-        from anima import info as registry
+        from anima import labels as registry
 
         base_dir = info.data.get("base_dir", Path("."))
         for i, ref in enumerate(value):
@@ -1069,3 +1069,6 @@ def dump(spec: Spec) -> str:
     """YAML text that :func:`loads` back (with ``spec.base_dir``) to an equal spec."""
     return yaml.dump(to_dict(spec), Dumper=_Dumper, sort_keys=False, allow_unicode=True,
                      default_flow_style=False, width=160)
+
+
+from anima.spec.report import check_report  # noqa: E402
