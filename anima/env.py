@@ -1,9 +1,13 @@
 """The batched environment: B characters of one spec, stepped together.
 
-The physics backend steps the simulations and exposes raw state arrays; every
-thing above it (info values, observations, targets, rewards, terminations) is
-pure jax.numpy over those arrays, jitted once, so that the same code can run
-over MJX data later (DESIGN §5). One host loop per control step::
+A physics backend (:mod:`anima.physics`) steps the simulations and exposes raw
+state arrays; everything above it (label values, observations, targets,
+rewards, terminations) is pure jax.numpy over those arrays: :func:`measure`,
+:func:`observe` and :func:`begin_episodes`, closing over the spec's
+:class:`Tables` (built from the spec alone, :func:`tables`). :class:`Env` runs
+them jitted in one host loop per control step; the device collector
+(:mod:`anima.train.device`) runs the same functions inside one jitted scan
+over MJX. The host loop::
 
     action --expand symmetry, map to PD targets--> backend.step --raw arrays-->
     frame -> targets advance -> rewards, terminations, observations
@@ -30,10 +34,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+import mujoco
+
 from anima import labels as labels_lib
 from anima import observations, rewards, symmetry, targets
 from anima.labels import Frame
-from anima.physics.cpu import STAGE_VEL, CpuBackend
+from anima.physics.cpu import CpuBackend
 from anima.physics.model import Layout, build
 
 
@@ -61,7 +67,7 @@ class StepOut(NamedTuple):
     errors: jax.Array        # float32 [B, I] |target - current| of each real-time item
     values: jax.Array        # float32 [B, C] current values of the real-time channels
     target: jax.Array        # float32 [B, C] their targets
-    recorded: jax.Array      # float32 [B, R] the labels Env(record=...) asked for
+    recorded: jax.Array      # float32 [B, R] the labels tables(record=...) asked for
 
 
 @dataclasses.dataclass(frozen=True)
@@ -134,8 +140,8 @@ def make_frame(raw, st: Static, action, prev_action) -> Frame:
 def _channels(st: Static, frame: Frame):
     """Current values of the real-time items: scalars [B, S], positions [B, P, 3], channels [B, C]."""
     b = frame.xpos.shape[0]
-    scal = [labels_lib.REGISTRY[n].fn(frame) for n in st.scalar_labels]
-    pos = [labels_lib.REGISTRY[n].fn(frame) for n in st.position_labels]
+    scal = [labels_lib.read(n, frame) for n in st.scalar_labels]
+    pos = [labels_lib.read(n, frame) for n in st.position_labels]
     scalars = jnp.stack(scal, -1) if scal else jnp.zeros((b, 0))
     positions = jnp.stack(pos, 1) if pos else jnp.zeros((b, 0, 3))
     return scalars, positions, jnp.concatenate([scalars, positions.reshape(b, -1)], -1)
@@ -174,8 +180,9 @@ def controls(st: Static, action):
     return full, target, unit[:, st.n_dof:]
 
 
-def evaluate(st: Static, state: EnvState, raw, full_action):
-    """Everything after the physics but the observations: (state, StepOut)."""
+def measure(st: Static, state: EnvState, raw, full_action):
+    """Everything a control step measures after the physics but the observations:
+    labels, targets, reward terms, terminations. Returns (state, StepOut)."""
     frame = make_frame(raw, st, full_action, state.action)
     key, k_adv = jax.random.split(state.key)
     t = state.t + 1
@@ -183,17 +190,17 @@ def evaluate(st: Static, state: EnvState, raw, full_action):
     scalars, positions, chan = _channels(st, frame)
     errors = _errors(st, scalars, positions, target)
     # reward terms: manual ones read their label, auto ones their item's error
-    manual = [labels_lib.REGISTRY[term.label].fn(frame) for term in st.terms if not term.auto]
+    manual = [labels_lib.read(term.label, frame) for term in st.terms if not term.auto]
     b = frame.xpos.shape[0]
     values = jnp.concatenate(
         [jnp.stack(manual, -1) if manual else jnp.zeros((b, 0)), errors], -1)
     terms, r_norm = rewards.evaluate_terms(values, st.term_table)
     fallen = jnp.zeros(b, bool)
     if st.head_below is not None:
-        fallen |= labels_lib.REGISTRY["HeadHeightRelFeet"].fn(frame) < st.head_below
+        fallen |= labels_lib.read("HeadHeightRelFeet", frame) < st.head_below
     fallen |= (frame.contact * st.forbidden).sum(-1) > 0
     truncated = (t >= st.max_steps) & ~fallen
-    rec = [jnp.reshape(labels_lib.REGISTRY[n].fn(frame), (b, -1)) for n in st.record]
+    rec = [jnp.reshape(labels_lib.read(n, frame), (b, -1)) for n in st.record]
     recorded = jnp.concatenate(rec, -1) if rec else jnp.zeros((b, 0))
     new = state._replace(key=key, t=t, target=target, action=full_action, prev_action=state.action)
     return new, StepOut(terms.sum(-1), fallen, truncated, terms, r_norm, errors, chan, target,
@@ -222,72 +229,132 @@ def begin_episodes(st: Static, state: EnvState, raw, starting):
     return state, _observe(st, frame, scalars, positions, target)
 
 
+@dataclasses.dataclass(frozen=True)
+class Tables:
+    """An environment of a spec apart from its simulations: the compiled model and
+    the constants, built from the spec alone (:func:`tables`)."""
+
+    model: mujoco.MjModel
+    static: Static
+    substeps: int           # physics steps per control step
+    ctrl_dt: float          # s per control step
+    reset_noise: float      # rad, the uniform noise on the joint angles at a reset
+    record_names: tuple[str, ...]  # columns of StepOut.recorded
+
+    @property
+    def layout(self) -> Layout:
+        return self.static.layout
+
+    @property
+    def term_names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self.static.terms)
+
+    @property
+    def item_labels(self) -> tuple[str, ...]:
+        return self.static.scalar_labels + self.static.position_labels
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        return self.static.scalar_labels + tuple(
+            f"{p}.{c}" for p in self.static.position_labels for c in "xyz")
+
+    @property
+    def obs_dim(self) -> int:
+        st = self.static
+        return observations.size(len(st.names), len(st.scalar_labels), len(st.position_labels))
+
+    @property
+    def action_dim(self) -> int:
+        return self.static.actions.dim
+
+
+def tables(spec, record: tuple[str, ...] = ()) -> Tables:
+    """The model and constants of ``spec``'s environment. ``record``: registry labels
+    measured after every step into ``StepOut.recorded`` (a position label gives
+    three columns, ``Label.x`` / ``.y`` / ``.z``), for metrics beyond the rewards."""
+    unknown = [n for n in record if n not in labels_lib.REGISTRY]
+    if unknown:
+        raise KeyError(f"unknown labels to record: {', '.join(unknown)}")
+    char = spec.character_desc
+    model, lay = build(char, scene=spec.scene.type, scene_options=spec.scene.options,
+                       pose_deg=spec.initial_pose, locks=spec.locks, sim_dt=spec.physics.sim_dt)
+    ctrl_dt = spec.physics.ctrl_dt
+    record_names = tuple(
+        n2 for n in record for n2 in
+        ((f"{n}.{c}" for c in "xyz") if labels_lib.REGISTRY[n].kind == "position" else (n,)))
+    return Tables(model=model, static=_static(spec, lay, ctrl_dt, tuple(record)),
+                  substeps=int(round(ctrl_dt / spec.physics.sim_dt)), ctrl_dt=ctrl_dt,
+                  reset_noise=float(np.deg2rad(spec.physics.reset_noise_deg)),
+                  record_names=record_names)
+
+
+def _static(spec, lay: Layout, ctrl_dt: float, record: tuple[str, ...]) -> Static:
+    char = spec.character_desc
+    terms = spec.reward_terms()  # manual terms first, then one auto term per item, in order
+    allowed = set(spec.termination.allowed_contacts)
+    return Static(
+        layout=lay,
+        names=char.bodies,
+        roles=tuple(sorted(char.roles.items())),
+        root=char.bodies.index(char.root),
+        dof_lo=lay.dof_range[:, 0].astype(np.float32),
+        dof_hi=lay.dof_range[:, 1].astype(np.float32),
+        n_dof=char.n_dof,
+        actions=symmetry.layout(char, spec.symmetry),
+        targets=targets.table(spec, ctrl_dt),
+        scalar_labels=tuple(i.label for i in spec.realtime_info),
+        position_labels=tuple(p.label for p in spec.realtime_positions),
+        horizontal=np.array([p.horizontal_only for p in spec.realtime_positions], bool),
+        terms=terms,
+        term_table=rewards.term_table(terms),
+        max_steps=int(round(spec.termination.max_seconds / ctrl_dt)),
+        head_below=spec.termination.head_below,
+        forbidden=np.array([spec.termination.ground_contact and b not in allowed
+                            for b in char.bodies], np.float32),
+        record=record,
+    )
+
+
+def hold_pose_action(st: Static) -> np.ndarray:
+    """The policy action [A] whose PD targets are the initial pose, at full strength."""
+    lay = st.layout
+    unit = (lay.qpos0[lay.dof_qpos_adr] - st.dof_lo) / (st.dof_hi - st.dof_lo)
+    full = np.concatenate([2.0 * unit - 1.0, np.ones(lay.torque_limit.size)])
+    return st.actions.reduce(full.astype(np.float32))
+
+
+def initial_state(st: Static, key, nsim: int) -> EnvState:
+    """The state of ``nsim`` simulations before their first episode begins."""
+    c, na = st.targets.size, st.actions.full_dim
+    return EnvState(key=key, t=jnp.zeros(nsim, jnp.int32),
+                    target=jnp.zeros((nsim, c)), phase=jnp.zeros((nsim, c)),
+                    action=jnp.zeros((nsim, na)), prev_action=jnp.zeros((nsim, na)),
+                    hold=jnp.zeros((nsim, c), bool), held=jnp.zeros((nsim, c)))
+
+
 class Env:
-    """``nsim`` simulations of ``spec`` on the CPU backend (mujoco.batch)."""
+    """``nsim`` simulations of ``spec`` on a physics backend, stepped from the host."""
 
     def __init__(self, spec, nsim: int = 64, seed: int = 0, nthread: int = 0,
                  record: tuple[str, ...] = (), backend: str = "cpu"):
-        """``record``: registry labels measured after every step into
-        ``info["recorded"]`` (columns :attr:`record_names`: a position label gives
-        three, ``Label.x`` / ``.y`` / ``.z``), for metrics beyond the rewards.
-        ``backend``: "cpu" (mujoco.batch) or "mjx" (:mod:`anima.physics.mjx`; the
-        spec's ``physics.backend`` picks the training backend, see anima.train)."""
-        unknown = [n for n in record if n not in labels_lib.REGISTRY]
-        if unknown:
-            raise KeyError(f"unknown labels to record: {', '.join(unknown)}")
+        """``record``: labels measured after every step into ``info["recorded"]``
+        (columns :attr:`record_names`, see :func:`tables`). ``backend``: "cpu"
+        (mujoco.batch, ``nthread`` threads) or "mjx" (:mod:`anima.physics.mjx`)."""
         self.spec = spec
         self.nsim = nsim
-        char = spec.character_desc
-        model, lay = build(
-            char, scene=spec.scene.type, scene_options=spec.scene.options,
-            pose_deg=spec.initial_pose, locks=spec.locks, sim_dt=spec.physics.sim_dt)
-        self.model, self.layout = model, lay
-        self.substeps = int(round(spec.physics.ctrl_dt / spec.physics.sim_dt))
-        self.ctrl_dt = spec.physics.ctrl_dt
-        if backend == "mjx":
-            from anima.physics.mjx import MjxBackend
-            self.backend = MjxBackend(model, lay, nsim, self.substeps)
-        else:
-            self.backend = CpuBackend(model, lay, nsim, self.substeps, nthread=nthread)
-        terms = spec.reward_terms()  # manual terms first, then one auto term per item, in order
-        allowed = set(spec.termination.allowed_contacts)
-        self.static = Static(
-            layout=lay,
-            names=char.bodies,
-            roles=tuple(sorted(char.roles.items())),
-            root=char.bodies.index(char.root),
-            dof_lo=lay.dof_range[:, 0].astype(np.float32),
-            dof_hi=lay.dof_range[:, 1].astype(np.float32),
-            n_dof=char.n_dof,
-            actions=symmetry.layout(char, spec.symmetry),
-            targets=targets.table(spec, self.ctrl_dt),
-            scalar_labels=tuple(i.label for i in spec.realtime_info),
-            position_labels=tuple(p.label for p in spec.realtime_positions),
-            horizontal=np.array([p.horizontal_only for p in spec.realtime_positions], bool),
-            terms=terms,
-            term_table=rewards.term_table(terms),
-            max_steps=int(round(spec.termination.max_seconds / self.ctrl_dt)),
-            head_below=spec.termination.head_below,
-            forbidden=np.array([spec.termination.ground_contact and b not in allowed
-                                for b in char.bodies], np.float32),
-            record=tuple(record),
-        )
-        self.record_names = tuple(
-            n2 for n in record for n2 in
-            ((f"{n}.{c}" for c in "xyz") if labels_lib.REGISTRY[n].kind == "position" else (n,)))
-        self.obs_dim = observation_size(spec)
-        self.action_dim = self.static.actions.dim
-        self.full_action_dim = self.static.actions.full_dim
-        self.term_names = tuple(t.name for t in terms)
-        self.item_labels = self.static.scalar_labels + self.static.position_labels
-        self.channel_names = self.static.scalar_labels + tuple(
-            f"{p}.{c}" for p in self.static.position_labels for c in "xyz")
+        self.tables = t = tables(spec, tuple(record))
+        self.model, self.layout, self.static = t.model, t.layout, t.static
+        self.substeps, self.ctrl_dt = t.substeps, t.ctrl_dt
+        self.record_names, self.term_names = t.record_names, t.term_names
+        self.item_labels, self.channel_names = t.item_labels, t.channel_names
+        self.obs_dim, self.action_dim = t.obs_dim, t.action_dim
+        self.full_action_dim = t.static.actions.full_dim
+        self.backend = _backend(backend, t, nsim, nthread)
         self.diverged_resets = 0
         self.physics_seconds = 0.0  # time spent in backend.step, for the benchmarks
         self._rng = np.random.default_rng(seed)
         self._seed = seed
-        self._noise = np.deg2rad(spec.physics.reset_noise_deg)
-        self._evaluate = jax.jit(functools.partial(evaluate, self.static))
+        self._measure = jax.jit(functools.partial(measure, self.static))
         self._observe = jax.jit(functools.partial(observe, self.static))
         self._begin = jax.jit(functools.partial(begin_episodes, self.static))
         self.state: EnvState | None = None
@@ -298,11 +365,11 @@ class Env:
     # -- episodes -----------------------------------------------------------
 
     def _reset_physics(self, ids: np.ndarray) -> None:
-        lay = self.layout
+        lay, noise = self.layout, self.tables.reset_noise
         qpos = np.repeat(lay.qpos0[None], len(ids), 0)
-        if self._noise > 0:
+        if noise > 0:
             adr = lay.dof_qpos_adr
-            noisy = qpos[:, adr] + self._rng.uniform(-self._noise, self._noise, (len(ids), len(adr)))
+            noisy = qpos[:, adr] + self._rng.uniform(-noise, noise, (len(ids), len(adr)))
             qpos[:, adr] = np.clip(noisy, lay.dof_range[:, 0], lay.dof_range[:, 1])
         self.backend.reset(ids, qpos, np.repeat(lay.qvel0[None], len(ids), 0))
 
@@ -315,15 +382,9 @@ class Env:
         else:  # no new seed: the random streams carry on
             key = self.state.key
         self._reset_physics(np.arange(self.nsim))
-        c = self.static.targets.size
-        na = self.full_action_dim
-        self.state = EnvState(
-            key=key,
-            t=jnp.zeros(self.nsim, jnp.int32),
-            target=jnp.zeros((self.nsim, c)), phase=jnp.zeros((self.nsim, c)),
-            action=jnp.zeros((self.nsim, na)), prev_action=jnp.zeros((self.nsim, na)),
-            hold=jnp.asarray(self._holds[0]), held=jnp.asarray(self._holds[1]),
-        )
+        hold, held = self._holds
+        self.state = initial_state(self.static, key, self.nsim)._replace(
+            hold=jnp.asarray(hold), held=jnp.asarray(held))
         self.state, obs = self._begin(self.state, self.backend.raw(), jnp.ones(self.nsim, bool))
         return np.asarray(obs)
 
@@ -372,7 +433,7 @@ class Env:
         diverged = self.backend.step(pd_target, strength)
         self.physics_seconds += time.perf_counter() - start
         raw = self.backend.raw()
-        self.state, out = self._evaluate(self.state, raw, full)
+        self.state, out = self._measure(self.state, raw, full)
         terminated = np.asarray(out.terminated) & ~diverged
         truncated = np.asarray(out.truncated) | diverged
         done = terminated | truncated
@@ -399,17 +460,14 @@ class Env:
     def get_state(self) -> dict:
         """Everything the next steps depend on, as numpy arrays (for a checkpoint)."""
         rng = json.dumps(self._rng.bit_generator.state).encode()
-        return {"physics": np.array(self.backend.batch.state),
+        return {"physics": self.backend.get_state(),
                 "env": {k: np.asarray(v) for k, v in self.state._asdict().items()},
                 "rng": np.frombuffer(rng, np.uint8).copy(),
                 "diverged_resets": self.diverged_resets, "seed": self._seed}
 
     def set_state(self, d: dict) -> None:
         """Continue from :meth:`get_state`'s output, as if never interrupted."""
-        b = self.backend.batch
-        b.state[...] = np.asarray(d["physics"]).reshape(b.state.shape)
-        b.forward(None, stage=STAGE_VEL)
-        self.backend._warn_seen = self.backend._warnings()
+        self.backend.set_state(d["physics"])
         self.state = EnvState(**{k: jnp.asarray(np.asarray(d["env"][k]))
                                  for k in EnvState._fields})
         self._holds = (np.asarray(self.state.hold), np.asarray(self.state.held))
@@ -420,3 +478,11 @@ class Env:
 
     def close(self) -> None:
         self.backend = None
+
+
+def _backend(name: str, t: Tables, nsim: int, nthread: int):
+    if name == "mjx":
+        from anima.physics.mjx import MjxBackend
+
+        return MjxBackend(t.model, t.layout, nsim, t.substeps)
+    return CpuBackend(t.model, t.layout, nsim, t.substeps, nthread=nthread)

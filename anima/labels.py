@@ -132,9 +132,9 @@ def _register_frame() -> None:
 _register_frame()
 
 
-def evaluate(names: Sequence[str], frame: Frame) -> dict[str, "jax.Array"]:
-    """The values of labels ``names`` in ``frame``: [B] or [B, 3] each."""
-    return {n: REGISTRY[n].fn(frame) for n in names}
+def read(name: str, frame: Frame) -> "jax.Array":
+    """The value of label ``name`` in ``frame``: [B] for a scalar, [B, 3] for a position."""
+    return REGISTRY[name].fn(frame)
 
 
 # --------------------------------------------------------------------------

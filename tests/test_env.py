@@ -6,9 +6,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from anima import labels, observations, rewards, rollout
+from anima import labels, observations, rewards
 from anima import spec as spec_lib
-from anima.env import Env, observation_size
+from anima.env import Env, hold_pose_action, observation_size
 
 ROOT = Path(__file__).parent.parent
 # the presets and the head-to-head variants of docs/results.md
@@ -44,7 +44,7 @@ rewards:
 """)
     env = Env(spec, nsim=3, seed=0)
     env.reset()
-    hold = rollout.hold_pose_action(env)
+    hold = hold_pose_action(env.static)
     _, reward, terminated, _, inf = env.step(np.tile(hold, (3, 1)))
     raw = env.backend.raw()
     ids = env.layout.body_ids
@@ -125,7 +125,7 @@ rewards: [{label: HeadHeight, objective: maximize, tol_min: 0, tol_max: 2, prior
 """)
     env = Env(spec, nsim=2, seed=0)
     env.reset()
-    limp = np.tile(rollout.hold_pose_action(env), (2, 1))
+    limp = np.tile(hold_pose_action(env.static), (2, 1))
     limp[:, -len(spec.character_desc.joints):] = -1.0  # strength 0
     for step in range(1, 200):
         obs, _, terminated, truncated, inf = env.step(limp, final_obs="all")
@@ -148,7 +148,7 @@ termination: {max_seconds: 0.5, head_below: null, ground_contact: false}
     env = Env(spec, nsim=3, seed=0)
     env.reset()
     steps = int(round(0.5 / env.ctrl_dt))
-    hold = np.tile(rollout.hold_pose_action(env), (3, 1))
+    hold = np.tile(hold_pose_action(env.static), (3, 1))
     for k in range(1, steps + 1):
         _, _, terminated, truncated, _ = env.step(hold)
         assert not terminated.any()
@@ -162,7 +162,7 @@ rewards: [{label: HeadHeight, objective: maximize, tol_min: 0, tol_max: 2, prior
     env = Env(spec, nsim=3, seed=0)
     env.reset()
     env.backend.batch.bind("qvel")[1, :] = 1e12
-    hold = np.tile(rollout.hold_pose_action(env), (3, 1))
+    hold = np.tile(hold_pose_action(env.static), (3, 1))
     obs, reward, terminated, truncated, inf = env.step(hold)
     assert inf["diverged"].tolist() == [False, True, False]
     assert reward[1] == 0.0 and truncated[1] and not terminated[1]
@@ -194,7 +194,7 @@ realtime_info: [{label: CoMVelX, min: 0, max: 3, generation: sweep, period_s: 2}
     env = Env(spec, nsim=2, seed=0)
     env.reset()
     env.hold_targets({"CoMVelX": 1.25})
-    hold = np.tile(rollout.hold_pose_action(env), (2, 1))
+    hold = np.tile(hold_pose_action(env.static), (2, 1))
     for _ in range(5):
         _, _, _, _, inf = env.step(hold)
         np.testing.assert_allclose(inf["targets"][:, 0], 1.25)

@@ -15,10 +15,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from anima import rollout
+from anima import episodes
 from anima import spec as spec_lib
 from anima.cli import main
-from anima.env import Env
+from anima.env import Env, hold_pose_action
 from anima.physics import mjx as mjx_lib
 
 ROOT = Path(__file__).parent.parent
@@ -133,7 +133,7 @@ def test_same_observations_at_reset_and_close_trajectories_over_one_second():
     np.testing.assert_allclose(b0["qpos"], a0["qpos"], atol=1e-6)
     np.testing.assert_array_equal(b0["contact"], a0["contact"])
 
-    hold = rollout.hold_pose_action(cpu)
+    hold = hold_pose_action(cpu.static)
     actions = np.tile(hold, (n, 1))
     nj = len(spec.character_desc.joints)
     actions[:, -nj:] = np.array([1.0, 0.0, -1.0, 1.0])[:, None]  # strength (a + 1) / 2
@@ -205,7 +205,7 @@ def test_training_on_mjx_reduces_the_tracking_error(tmp_path):
     assert rows[-1]["Env/diverged_resets"] == 0
 
     def mae(pol):
-        result = rollout.run(Env(spec, 32, seed=123), pol.act, seconds=4.0)
+        result = episodes.run(Env(spec, 32, seed=123), pol.act, seconds=4.0)
         return np.mean([t["mae"] for t in result["tracking"].values()])
 
     untrained = mae(policy.init(spec, out["config"].hidden, seed=0))

@@ -13,12 +13,12 @@ import jax
 import numpy as np
 import pytest
 
-from anima import policy, rollout
+from anima import episodes, policy
 from anima import spec as spec_lib
 from anima import train
 from anima.cli import main
-from anima.env import Env
-from anima.ppo import checkpoint
+from anima.env import Env, hold_pose_action
+from anima.ppo import checkpoint, schedule
 
 ROOT = Path(__file__).parent.parent
 
@@ -98,7 +98,7 @@ def test_reaching_hands_learn_to_halve_the_tracking_error(tmp_path):
     assert out["step"] >= 150_000 and not out["stopped"]
 
     def mae(pol):
-        result = rollout.run(Env(spec, 32, seed=123), pol.act, seconds=4.0)
+        result = episodes.run(Env(spec, 32, seed=123), pol.act, seconds=4.0)
         return np.mean([t["mae"] for t in result["tracking"].values()])
 
     untrained = mae(policy.init(spec, out["config"].hidden, seed=0))
@@ -113,7 +113,7 @@ def test_run_directory_holds_the_snapshot_checkpoints_events_and_metrics(tmp_pat
     run = tmp_path / "run"
     train.train(spec, run, steps=192, report_steps=64, checkpoint_steps=64, keep=2,
                 progress=lambda line: None)
-    assert spec_lib.load(run / "spec.yaml") == spec_lib.load(run / "spec.yaml")
+    assert spec_lib.load(run / "spec.yaml") == spec
     assert spec_lib.dump(spec_lib.load(run / "spec.yaml")) == spec_lib.dump(spec)
     assert checkpoint.list_steps(run / "checkpoints") == [128, 192]  # the last 2 kept
     assert list(run.glob("events.out.tfevents.*"))
@@ -129,8 +129,11 @@ def test_run_directory_holds_the_snapshot_checkpoints_events_and_metrics(tmp_pat
     for name in names:
         assert name in rows[-1], name
     assert rows[0]["Policy/Learning Rate"] > rows[-1]["Policy/Learning Rate"] > 0
+    assert all(r["backend"] == "cpu" for r in rows)
     pol = policy.load(run)  # the eval/export side reads it
     assert pol.step == 192 and pol.hidden == (16, 16)
+    _, tree = checkpoint.load_latest(run / "checkpoints")
+    assert tree["run"]["backend"] == "cpu"  # the checkpoint names its backend
 
 
 # -- it resumes exactly --------------------------------------------------------------
@@ -179,7 +182,7 @@ def test_resume_keeps_the_settings_the_run_was_trained_with(tmp_path, monkeypatc
 def test_a_run_extended_to_more_steps_keeps_its_step_size(tmp_path):
     # 8 characters x 8 steps = 64 steps per iteration, one report row each
     quiet = dict(report_steps=64, checkpoint_steps=64, progress=lambda line: None)
-    for kl_target, want in ((0.01, train.LR_MIN * 0.5), (0.0, 1e-3 * 0.5)):
+    for kl_target, want in ((0.01, schedule.LR_MIN * 0.5), (0.0, 1e-3 * 0.5)):
         spec = _spec({**TINY, "training": {**TINY["training"], "kl_target": kl_target,
                                             "learning_rate": 1e-3}})
         run = tmp_path / f"kl{kl_target}"
@@ -198,12 +201,12 @@ def test_resumed_step_size_is_continuous_when_a_run_is_extended():
 
     cfg = resolve(spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
                                  "training: {preset: fast, steps: 10000}\n").training)
-    assert train.resumed_lr_scale(cfg, 3.0, 4000, 10000) == 3.0  # same steps: exact resume
-    scale = train.resumed_lr_scale(cfg, 3.0, 4000, 5000)         # extended from 5000 to 10000
+    assert schedule.resumed_lr_scale(cfg, 3.0, 4000, 10000) == 3.0  # same steps: exact resume
+    scale = schedule.resumed_lr_scale(cfg, 3.0, 4000, 5000)         # extended from 5000 to 10000
     assert scale * (1 - 4000 / 10000) == pytest.approx(3.0 * (1 - 4000 / 5000))
-    assert train.resumed_lr_scale(cfg, 10.0, 5000, 5000) == pytest.approx(0.01)  # ended: floor
+    assert schedule.resumed_lr_scale(cfg, 10.0, 5000, 5000) == pytest.approx(0.01)  # ended: floor
     fixed = dataclasses.replace(cfg, kl_target=0.0)
-    assert train.resumed_lr_scale(fixed, 1.0, 5000, 5000) == 1.0  # decay recomputed instead
+    assert schedule.resumed_lr_scale(fixed, 1.0, 5000, 5000) == 1.0  # decay recomputed instead
 
 
 def test_sigint_checkpoints_and_exits_cleanly_then_resume_continues(tmp_path):
@@ -286,7 +289,7 @@ def test_init_mean_pose_starts_the_policy_at_the_initial_pose():
     plain = spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n")
     assert cfg.init_mean == "pose" and resolve(plain.training).init_mean == "zero"
     env = Env(spec, 2, seed=0)
-    want = rollout.hold_pose_action(env)
+    want = hold_pose_action(env.static)
     learner = Learner(cfg, env.obs_dim, env.action_dim)
     state = learner.init(0, mean_action=want)
     mean, _ = learner.policy_apply(state.params, networks.normalize(state.normalizer, env.reset()))
@@ -303,11 +306,11 @@ def test_adaptive_learning_rate_follows_the_kl_target():
                           "training: {preset: fast, learning_rate: 0.001}\n")
     cfg = resolve(spec.training)
     assert cfg.kl_target == 0.01
-    assert train.adapt_lr_scale(cfg, 1.0, 0.05) == pytest.approx(1 / 1.5)  # too far: smaller
-    assert train.adapt_lr_scale(cfg, 1.0, 0.001) == pytest.approx(1.5)     # too timid: larger
-    assert train.adapt_lr_scale(cfg, 1.0, 0.012) == 1.0                    # on target: kept
-    assert train.adapt_lr_scale(cfg, 9.0, 0.0) == pytest.approx(10.0)      # lr at most 1e-2
-    assert train.adapt_lr_scale(cfg, 0.0101, 1.0) == pytest.approx(0.01)   # lr at least 1e-5
+    assert schedule.adapt_lr_scale(cfg, 1.0, 0.05) == pytest.approx(1 / 1.5)  # too far: smaller
+    assert schedule.adapt_lr_scale(cfg, 1.0, 0.001) == pytest.approx(1.5)     # too timid: larger
+    assert schedule.adapt_lr_scale(cfg, 1.0, 0.012) == 1.0                    # on target: kept
+    assert schedule.adapt_lr_scale(cfg, 9.0, 0.0) == pytest.approx(10.0)      # lr at most 1e-2
+    assert schedule.adapt_lr_scale(cfg, 0.0101, 1.0) == pytest.approx(0.01)   # lr at least 1e-5
     off = resolve(spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
                                  "training: {preset: walker}\n").training)
-    assert off.kl_target == 0.0 and train.adapt_lr_scale(off, 1.0, 5.0) == 1.0
+    assert off.kl_target == 0.0 and schedule.adapt_lr_scale(off, 1.0, 5.0) == 1.0

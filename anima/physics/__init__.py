@@ -5,14 +5,18 @@ A backend steps ``nsim`` simulations of one compiled model (see
 :class:`RawState`; everything above it (info labels, observations, rewards) is
 array code that gathers what it needs using the :class:`~anima.physics.model.Layout`.
 
-Backends: :class:`anima.physics.cpu.CpuBackend` (``mujoco.batch``); an MJX
-backend can implement the same :class:`Backend` protocol later.
+Backends: :class:`anima.physics.cpu.CpuBackend` (``mujoco.batch``, float64) and
+:class:`anima.physics.mjx.MjxBackend` (MJX, float32, on JAX's default device).
+The protocol is everything the layers above need: stepping, resets, the state
+arrays, a checkpointable state, external forces (pushes) and one simulation as
+an ``MjData`` to render.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple, Protocol, runtime_checkable
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
+import mujoco
 import numpy as np
 
 
@@ -56,6 +60,23 @@ class Backend(Protocol):
         ...
 
     def raw(self) -> RawState:
+        ...
+
+    def apply_force(self, ids: np.ndarray, body: int, force: np.ndarray) -> None:
+        """Hold ``force`` (3 numbers, N, world frame) on ``body`` (a model body id) of
+        simulations ``ids`` until it is changed or they are reset."""
+        ...
+
+    def get_state(self) -> Any:
+        """The simulations' full state, numpy arrays (an array or a dict of them), for a
+        checkpoint: :meth:`set_state` continues from it exactly."""
+        ...
+
+    def set_state(self, state: Any) -> None:
+        ...
+
+    def get_data(self, sim: int) -> mujoco.MjData:
+        """Simulation ``sim`` as an MjData (with mj_forward run), to render it."""
         ...
 
 

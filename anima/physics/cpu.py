@@ -58,6 +58,7 @@ class CpuBackend:
         self._key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "init")
         self._qpos, self._qvel, self._ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
         self._time = b.bind("time")
+        self._xfrc = b.bind("xfrc_applied")  # (nsim, nbody, 6) external wrenches
         self._out = {n: b.bind(n) for n in
                      ("xpos", "xquat", "xipos", "cvel", "subtree_com", "sensordata", "actuator_force")}
         self._forcerange = b.expand("actuator_forcerange")  # (nsim, nu, 2)
@@ -134,6 +135,23 @@ class CpuBackend:
         diverged |= warn > self._warn_seen
         self._warn_seen = warn
         return diverged
+
+    def apply_force(self, ids, body: int, force) -> None:
+        """Hold ``force`` (N, world frame, at the body's centre of mass) on ``body`` of
+        simulations ``ids`` until it is changed or the simulation is reset."""
+        self._xfrc[np.asarray(ids), int(body), :3] = np.asarray(force, dtype=float)
+
+    def get_state(self) -> np.ndarray:
+        """Every simulation's full integration state (MuJoCo's mjSTATE_INTEGRATION:
+        time, qpos, qvel, controls, applied forces, warm start), (nsim, nstate)."""
+        return np.array(self.batch.state)
+
+    def set_state(self, state) -> None:
+        """Continue from :meth:`get_state`'s output; derived fields are recomputed."""
+        b = self.batch
+        b.state[...] = np.asarray(state).reshape(b.state.shape)
+        b.forward(None, stage=STAGE_VEL)
+        self._warn_seen = self._warnings()
 
     def raw(self, copy: bool = False) -> RawState:
         """The state arrays: live read-only views (valid until the next step or

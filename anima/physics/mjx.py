@@ -5,8 +5,8 @@ simulations as one ``jax.vmap`` over ``mjx.step``, on whatever device JAX runs
 on (a GPU when there is one, the CPU otherwise). This module has two layers:
 
 - :class:`Physics`: pure, jittable functions over a batched ``mjx.Data``
-  (``init``, ``reset``, ``step``, ``raw``). The on-device training path
-  (:mod:`anima.ppo.device`) calls them inside one ``lax.scan`` with the
+  (``blank``, ``reset``, ``step``, ``raw``). The on-device training path
+  (:mod:`anima.train.device`) calls them inside one ``lax.scan`` with the
   environment's array code, so nothing goes back to the host per step.
 - :class:`MjxBackend`: the :class:`anima.physics.Backend` protocol on top of
   them (numpy in, numpy out), so that :class:`anima.env.Env` runs unchanged on
@@ -221,19 +221,9 @@ class Physics:
 
     # -- the interface ------------------------------------------------------------
 
-    def init(self, nsim: int, qpos=None, qvel=None):
-        """``nsim`` simulations at (qpos, qvel) [nsim, nq], [nsim, nv] (default: the
-        layout's initial state), derived fields computed."""
-        lay = self.layout
-        qpos = jnp.broadcast_to(jnp.asarray(lay.qpos0 if qpos is None else qpos, jnp.float32),
-                                (nsim, lay.nq))
-        qvel = jnp.broadcast_to(jnp.asarray(lay.qvel0 if qvel is None else qvel, jnp.float32),
-                                (nsim, lay.nv))
-        return self._forward_all(self._fresh(qpos, qvel))
-
     def blank(self, nsim: int):
         """``nsim`` fresh rows whose derived fields are not computed: a batch to
-        :meth:`reset` in full before use (one compiled function less than :meth:`init`)."""
+        :meth:`reset` in full before use."""
         lay = self.layout
         return self._fresh(jnp.zeros((nsim, lay.nq), jnp.float32), jnp.zeros((nsim, lay.nv), jnp.float32))
 
@@ -271,6 +261,22 @@ class Physics:
         return RawState(qpos=d.qpos, qvel=d.qvel, xpos=d.xpos, xquat=d.xquat, xipos=d.xipos,
                         cvel=d.cvel, subtree_com=d.subtree_com, sensordata=d.sensordata,
                         actuator_force=d.actuator_force, time=d.time)
+
+
+def tree_arrays(tree) -> dict[str, np.ndarray]:
+    """A pytree's leaves as a checkpointable dict of numpy arrays, in leaf order."""
+    return {f"{i:04d}": np.asarray(x) for i, x in enumerate(jax.tree.leaves(tree))}
+
+
+def tree_from_arrays(template, arrays: dict):
+    """:func:`tree_arrays`'s output back into ``template``'s structure, dtypes and
+    shapes, on the device. ValueError if it does not have the template's leaves."""
+    leaves, treedef = jax.tree.flatten(template)
+    if len(arrays) != len(leaves):
+        raise ValueError(f"{len(arrays)} arrays for a state of {len(leaves)}")
+    new = [jnp.asarray(np.asarray(arrays[f"{i:04d}"]), dtype=x.dtype).reshape(x.shape)
+           for i, x in enumerate(leaves)]
+    return jax.device_put(jax.tree.unflatten(treedef, new), jax.devices()[0])
 
 
 def _settle_dtypes(data, step):
@@ -335,6 +341,26 @@ class MjxBackend:
         self.data, diverged = self._step(self.data, targets, strength)
         self._raw = None
         return np.asarray(diverged)
+
+    def apply_force(self, ids, body: int, force) -> None:
+        """Hold ``force`` (N, world frame, at the body's centre of mass) on ``body`` of
+        simulations ``ids`` until it is changed or the simulation is reset."""
+        xfrc = np.array(self.data.xfrc_applied)
+        xfrc[np.asarray(ids), int(body), :3] = np.asarray(force, np.float32)
+        xfrc = jax.device_put(jnp.asarray(xfrc, self.data.xfrc_applied.dtype), jax.devices()[0])
+        self.data = self.data.replace(xfrc_applied=xfrc)
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """Every field of the batched ``mjx.Data`` (numpy, in leaf order)."""
+        return tree_arrays(self.data)
+
+    def set_state(self, state: dict) -> None:
+        """Continue from :meth:`get_state`'s output."""
+        try:
+            self.data = tree_from_arrays(self.data, state)
+        except ValueError as err:
+            raise ValueError(f"not an MJX state of this model: {err}") from None
+        self._raw = None
 
     def raw(self, copy: bool = False) -> RawState:
         """The state arrays as numpy float32 copies (valid until the next step or reset)."""

@@ -2,9 +2,9 @@
 
 The update is a ladder of scans, as in Brax: minibatch (one gradient step) →
 epoch (a shuffled pass over the rollout) → iteration (GAE, then the epochs,
-then the normalizer). The iteration itself is driven by the host loop in
-:mod:`anima.train`, since the CPU environment runs outside JAX. Everything here
-is pure; the training state is one :class:`TrainingState`.
+then the normalizer). Iterations are driven by the runner in :mod:`anima.train`,
+over a collector that fills a :class:`Rollout`. Everything here is pure; the
+training state is one :class:`TrainingState`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import jax.numpy as jnp
 import optax
 
 from anima.errors import UsageError
-from anima.ppo import losses, networks
+from anima.ppo import checkpoint, losses, networks
 
 MAX_GRAD_NORM = 0.5
 VALUE_COEF = 0.5
@@ -169,8 +169,8 @@ class Learner:
         self.loss = functools.partial(
             losses.ppo_loss, policy_apply=self.policy_apply, value_apply=self.value_apply,
             clip_epsilon=cfg.clip_epsilon, entropy_coef=cfg.entropy_coef, value_coef=VALUE_COEF)
-        self.act = jax.jit(self._act)
-        self.value = jax.jit(self._value)
+        self.act = jax.jit(self.sample_action)
+        self.value = jax.jit(self.state_value)
         self.update = jax.jit(self._update)
 
     def init(self, seed: int, mean_action=None) -> TrainingState:
@@ -189,14 +189,27 @@ class Learner:
 
     # -- acting (one call per control step) --------------------------------
 
-    def _act(self, params, norm, obs, key, t):
+    def restore(self, template: TrainingState, tree: dict) -> TrainingState:
+        """The training state stored in a checkpoint's ``tree`` (its "params",
+        "opt_state", "normalizer" and "key"), shaped as ``template``."""
+        return TrainingState(
+            params=checkpoint.restore(template.params, tree["params"]),
+            opt_state=checkpoint.restore(template.opt_state, tree["opt_state"]),
+            normalizer=networks.Normalizer(*(jnp.asarray(tree["normalizer"][k])
+                                             for k in ("mean", "var", "count"))),
+            key=jnp.asarray(tree["key"], dtype=template.key.dtype))
+
+    # -- acting: pure, traceable (a device collector calls them inside its scan);
+    # ``act`` and ``value`` are their jitted forms for a host loop
+
+    def sample_action(self, params, norm, obs, key, t):
         """Sample actions for observations float32 [B, O]: (action [B, A], logp [B])."""
         mean, log_std = self.policy_apply(params, networks.normalize(norm, obs))
         noise = jax.random.normal(jax.random.fold_in(key, t), mean.shape)
         action = mean + jnp.exp(log_std) * noise
         return action, losses.gaussian_logp(mean, log_std, action)
 
-    def _value(self, params, norm, obs):
+    def state_value(self, params, norm, obs):
         """V(obs) [B] for observations [B, O]."""
         return self.value_apply(params, networks.normalize(norm, obs))
 

@@ -1,4 +1,5 @@
-"""Run a policy in an :class:`anima.env.Env` and collect DESIGN §6's eval metrics."""
+"""Run a policy's episodes in an :class:`anima.env.Env` and measure them: the
+metrics ``anima eval`` reports (docs/using.md lists them)."""
 
 from __future__ import annotations
 
@@ -7,14 +8,7 @@ from typing import Callable
 
 import numpy as np
 
-
-def hold_pose_action(env) -> np.ndarray:
-    """The policy action [A] whose PD targets are the initial pose, at full strength."""
-    st = env.static
-    pose = env.layout.qpos0[env.layout.dof_qpos_adr]
-    unit = (pose - st.dof_lo) / (st.dof_hi - st.dof_lo)
-    full = np.concatenate([2.0 * unit - 1.0, np.ones(len(env.spec.character_desc.joints))])
-    return st.actions.reduce(full.astype(np.float32))
+from anima import rewards
 
 
 def run(env, policy: Callable[[np.ndarray], np.ndarray], seconds: float,
@@ -48,7 +42,7 @@ def run(env, policy: Callable[[np.ndarray], np.ndarray], seconds: float,
     err_sum, err_n = np.zeros(n_items), 0
     sim_err, sim_n = np.zeros((env.nsim, n_items)), np.zeros(env.nsim)
     sim_falls, sim_eps = np.zeros(env.nsim, int), np.zeros(env.nsim, int)
-    names = getattr(env, "record_names", ())
+    names = env.record_names
     rec = np.zeros((n_steps, env.nsim, len(names)), np.float32) if episode_metrics else None
     first = np.zeros(env.nsim, int)  # step index where each simulation's episode began
     rows = []
@@ -62,7 +56,7 @@ def run(env, policy: Callable[[np.ndarray], np.ndarray], seconds: float,
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         t += 1
         term_sum += info["terms"].sum(0)
-        sat_sum += (info["r_norm"] >= 1.0 - 1e-6).sum(0)
+        sat_sum += rewards.satisfied(info["r_norm"]).sum(0)
         settled = t > settle
         err_sum += info["errors"][settled].sum(0)
         err_n += int(settled.sum())

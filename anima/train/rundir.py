@@ -1,0 +1,132 @@
+"""The run directory of a training: a fresh one, or the checkpoint a resume starts from.
+
+A run directory holds ``spec.yaml`` (the snapshot trained on), ``checkpoints/``
+(the last few, atomic, checksummed: :mod:`anima.ppo.checkpoint`), TensorBoard
+event files and ``metrics.jsonl``. A checkpoint holds the policy (what
+:func:`anima.policy.load` reads), the learner's state, the collector's state
+(``"env"``), the report sums (``"stats"``) and the ``"run"`` record: the
+settings trained with and the backend that trained it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from anima import spec as spec_lib
+from anima.errors import UsageError
+from anima.ppo import checkpoint
+from anima.ppo.learner import Config, resolve
+
+BACKEND_NAMES = {"cpu": "CPU", "mjx": "mjx"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Start:
+    """Where a training starts: at ``step`` decisions, from ``tree`` (the newest valid
+    checkpoint when resuming, else None), with the settings ``cfg``."""
+
+    step: int
+    tree: dict | None
+    cfg: Config
+
+
+def start(run_dir: Path, spec, backend: str, resume: bool, *, steps: int | None,
+          envs: int | None, seed: int | None) -> Start:
+    """Check ``run_dir`` for a fresh run or a resume; UsageError (one line) if it cannot."""
+    if not resume:
+        check_fresh(run_dir)
+        return Start(0, None, resolve(spec.training, steps=steps, envs=envs, seed=seed))
+    check_resume(run_dir, spec)
+    try:
+        step, tree = checkpoint.load_latest(run_dir / "checkpoints")
+    except checkpoint.CheckpointError as err:
+        raise UsageError(str(err)) from None
+    trained_on = backend_of(tree)
+    if trained_on != backend:
+        raise UsageError(f"{run_dir} was trained on the {BACKEND_NAMES[trained_on]} backend: "
+                         f"resume it with --backend {trained_on}")
+    run = tree["run"]
+    for name, given in (("envs", envs), ("seed", seed)):
+        if given is not None and given != int(run[name]):
+            raise UsageError(f"--{name} {given} differs from the run's {int(run[name])}; "
+                             f"resume without --{name}, or start a new --run-dir")
+    cfg = resolve(spec.training, steps=int(run["steps"]) if steps is None else steps,
+                  envs=int(run["envs"]), seed=int(run["seed"]))
+    if "config" in run:  # the settings trained with
+        cfg = stored_config(cfg, run["config"])
+    if step > cfg.iterations * cfg.buffer_size:
+        raise UsageError(f"--steps {cfg.steps} is below the run's {step} steps done")
+    return Start(step, _upgraded(tree), cfg)
+
+
+def check_fresh(run_dir: Path) -> None:
+    if run_dir.exists() and (not run_dir.is_dir() or any(run_dir.iterdir())):
+        raise UsageError(f"{run_dir} is not empty: pass --resume to continue its training, "
+                         "or choose a new --run-dir")
+
+
+def check_resume(run_dir: Path, spec) -> None:
+    spec_file = run_dir / "spec.yaml"
+    if not spec_file.is_file():
+        raise UsageError(f"{run_dir}: nothing to resume (no spec.yaml); drop --resume to start a run")
+    stored = yaml.safe_load(spec_file.read_text()) or {}
+    given = yaml.safe_load(spec_lib.dump(spec)) or {}
+    if (key := _first_difference(stored, given)) is not None:
+        raise UsageError(f"{spec_file} differs from the given spec in '{key}': resume with the "
+                         "spec the run was trained on, or start a new --run-dir")
+
+
+def _first_difference(stored: dict, given: dict) -> str | None:
+    for key in sorted(set(stored) | set(given)):
+        if stored.get(key) != given.get(key):
+            return key
+    return None
+
+
+def write_snapshot(run_dir: Path, spec) -> None:
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "spec.yaml").write_text(spec_lib.dump(spec))
+
+
+def run_record(cfg: Config, lr_scale: float, backend: str) -> dict:
+    """The checkpoint's "run" entry: what a resume checks and restores."""
+    tree = dataclasses.asdict(cfg)
+    tree["hidden"] = np.asarray(cfg.hidden, np.int32)
+    return {"steps": cfg.steps, "envs": cfg.envs, "seed": cfg.seed, "config": tree,
+            "lr_scale": lr_scale, "backend": backend}
+
+
+def backend_of(tree: dict) -> str:
+    """The backend that wrote a checkpoint. Its "run" record names it; checkpoints
+    written before it did are told by their environment state (the MJX one is the
+    device carry, "device")."""
+    named = tree["run"].get("backend")
+    if named is not None:
+        return str(named)
+    return "mjx" if "device" in tree["env"] else "cpu"
+
+
+def _upgraded(tree: dict) -> dict:
+    """A CPU checkpoint in today's layout: the host collector's state holds its
+    observations and running episodes, which checkpoints written before it did kept
+    beside it ("obs") and in the report sums ("stats")."""
+    env, stats = tree["env"], tree["stats"]
+    if "device" in env or "ep_return" in env:
+        return tree
+    env = {**env, "obs": tree["obs"], "ep_return": stats["ep_return"],
+           "ep_length": stats["ep_length"]}
+    return {**tree, "env": env}
+
+
+def stored_config(cfg: Config, stored: dict) -> Config:
+    """``cfg`` with the settings a run was trained with (all but ``steps``), so that a
+    changed preset default cannot silently alter, or break, a resumed run."""
+    kinds = {f.name: f.type for f in dataclasses.fields(Config)}
+    cast = {"int": int, "float": float, "bool": bool, "str": str}
+    kept = {k: (tuple(int(h) for h in np.asarray(v)) if k == "hidden" else cast[kinds[k]](v))
+            for k, v in stored.items() if k in kinds and k != "steps"}
+    return dataclasses.replace(cfg, **kept)
