@@ -432,6 +432,7 @@ def test_train_via_api(env):
         time.sleep(0.2)
     info = client.get("/api/runs/long").json()
     assert info["status"] == "stopped" and info["returncode"] == 130, info["log_tail"]
+    assert not info["finished"] and info["steps_total"] == 10_000_000
     assert info["has_checkpoint"]
     assert client.post("/api/runs/long/stop").status_code == 409
     deadline = time.monotonic() + 30
@@ -439,6 +440,7 @@ def test_train_via_api(env):
         time.sleep(0.2)
     info = client.get("/api/runs/t1").json()
     assert info["returncode"] == 0 and info["step"] == 4096 + 64, info["log_tail"]
+    assert info["finished"] and info["steps_total"] == 4096 + 64
     with client.websocket_connect("/ws/runs/t1/metrics?since=1") as sock:
         m = _until(sock, "metrics")
         assert [r["step"] for r in m["rows"]] == [4096 + 64] and m["next"] == 2
@@ -572,19 +574,50 @@ def test_scenes(env):
     assert out["flat"] == {} and out["stairs"]["steps"] == 10 and "door_width" in out["doors"]
 
 
-def test_run_total_steps_from_log(tmp_path):
+def _metrics(run, *steps, partial=False):
+    rows = [{"step": s, "Perf/steps_per_s": 1000.0 + s / 1000, "Environment/Cumulative Reward": s / 1e4}
+            for s in steps]
+    text = "".join(json.dumps(r) + "\n" for r in rows)
+    (run / "metrics.jsonl").write_text(text + ('{"step": 99' if partial else ""))
+
+
+def test_run_progress_from_metrics_and_spec(tmp_path):
+    """A run's step, rate and reward are its metrics.jsonl's last complete row; its total
+    is its spec's training steps (the trainer's console output is not read)."""
+    from anima.ppo.learner import FAST
     from anima.studio.runs import LOGS, Runs
 
     runs = Runs(tmp_path)
-    (tmp_path / "a").mkdir()
     (tmp_path / LOGS).mkdir()
-    (tmp_path / LOGS / "a.log").write_text("step 19,968/45,000 (44%)  924 steps/s\n"
-                                           "step 39,936/45,056 (89%)  2,039 steps/s\n")
+    a = tmp_path / "a"
+    a.mkdir()
+    (a / "spec.yaml").write_text("character: walker\ntraining: {preset: fast, steps: 45056}\n")
+    _metrics(a, 20480, 40960, partial=True)
+    (tmp_path / LOGS / "a.log").write_text("step 19,968/99,999 (20%)  924 steps/s\n")
     info = runs.info("a")
-    assert info["steps_total"] == 45056 and info["eta_s"] is None  # not running here
-    assert runs.info("a")["step"] is None
-    (tmp_path / "b").mkdir()
-    assert runs.info("b")["steps_total"] is None
+    assert (info["step"], info["steps_total"], info["metrics_rows"]) == (40960, 45056, 2)
+    assert info["steps_per_s"] == 1040.96 and info["reward"] == 4.096
+    assert info["eta_s"] is None and info["status"] == "stopped"  # not running here
+    assert info["finished"] is False  # stopped before its total
+    b = tmp_path / "b"
+    b.mkdir()
+    (b / "spec.yaml").write_text("character: walker\n")  # the preset's steps
+    _metrics(b, FAST["steps"] + 1024)
+    info = runs.info("b")
+    assert info["steps_total"] == FAST["steps"] and info["finished"] is True
+    (tmp_path / "c").mkdir()
+    info = runs.info("c")
+    assert (info["step"], info["steps_total"], info["finished"]) == (None, None, False)
+
+
+def test_characters_are_looked_up_alike(env):
+    client, _, _ = env
+    for path in ("/api/character?name=nobody", "/api/character/geoms?name=nobody",
+                 "/api/poses?character=nobody", "/api/poses/crouch?character=nobody"):
+        r = client.get(path)
+        assert r.status_code == 404 and r.json() == {
+            "error": "no character 'nobody' (characters: walker)"}, path
+    assert client.get("/api/poses?character=walker").json()["builtin"]["crouch"]
 
 
 def test_check_resolves_files_against_the_given_path(env):

@@ -1,4 +1,4 @@
-"""``anima studio``: the web studio's server (DESIGN §1, §8; docs/studio.md).
+"""``anima studio``: the web studio's server (docs/studio.md).
 
 ``anima studio [--host 127.0.0.1] [--port 8765] [--workspace DIR]`` serves the
 JSON API, the WebSockets and the page's built files from ``anima/studio/static/``

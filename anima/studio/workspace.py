@@ -207,7 +207,7 @@ class Workspace:
     def validate_text(self, text: str, base_dir: Path | None = None) -> spec_lib.Spec:
         """YAML text -> Spec, read as ``anima check`` reads it (duplicate keys, YAML 1.2 numbers)."""
         try:
-            data = spec_lib._read_yaml(text)
+            data = spec_lib.read_yaml(text)
         except spec_lib.SpecError as err:
             raise Invalid(err.path, err.rule) from None
         return self.validate(data, base_dir)

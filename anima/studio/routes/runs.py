@@ -1,0 +1,189 @@
+"""Training runs (``runs/NAME``): list, start, stop, their metrics over HTTP and a
+WebSocket."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+from pathlib import Path
+
+from starlette.responses import JSONResponse
+from starlette.routing import Route, WebSocketRoute
+from starlette.websockets import WebSocket, WebSocketDisconnect
+
+from anima.studio.routes.bodies import read_body
+from anima.studio.routes.errors import ApiError
+from anima.studio.runs import MetricsReader, read_rows
+from anima.studio.state import Studio, studio_of
+from anima.studio.workspace import PathRefused
+
+POLL_S = 0.25  # metrics socket: how often the file is looked at
+START_KEYS = ("spec", "preset", "name", "steps", "resume")
+
+
+@dataclasses.dataclass(frozen=True)
+class StartRequest:
+    """The body of ``POST /api/runs``, its types checked."""
+
+    name: str
+    steps: int | None
+    resume: bool
+    spec: str | None    # a path inside specs/
+    preset: str | None  # a preset's name
+
+    @classmethod
+    def parse(cls, body) -> StartRequest:
+        if not isinstance(body, dict):
+            raise ApiError(400, "body must be a JSON object {spec | preset, name, steps?, resume?}")
+        unknown = sorted(set(body) - set(START_KEYS))
+        if unknown:
+            raise ApiError(400, f"unknown key(s) {', '.join(unknown)} (known: {', '.join(START_KEYS)})")
+        name, steps, resume = body.get("name"), body.get("steps"), body.get("resume", False)
+        spec, preset = body.get("spec"), body.get("preset")
+        if not isinstance(name, str):
+            raise ApiError(400, "name: required, a string")
+        if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps <= 0):
+            raise ApiError(400, f"steps: must be a positive whole number (got {steps!r})")
+        if not isinstance(resume, bool):
+            raise ApiError(400, "resume: must be true or false")
+        if spec is not None and preset is not None:
+            raise ApiError(400, "give spec or preset, not both")
+        if spec is not None and not isinstance(spec, str):
+            raise ApiError(400, "spec: a path inside specs/")
+        if preset is not None and not isinstance(preset, str):
+            raise ApiError(400, "preset: a preset name")
+        return cls(name, steps, resume, spec, preset)
+
+
+def spec_to_train(studio: Studio, req: StartRequest, run_dir: Path) -> Path:
+    """The spec file the trainer gets: a workspace spec, a preset, or (resuming) the
+    run's own ``spec.yaml``; validated here so that a bad one is a 422, not a failed run."""
+    if req.spec is not None:
+        path = studio.spec_path(req.spec)
+        if not path.is_file():
+            raise ApiError(404, f"no spec {req.spec!r}")
+    elif req.preset is not None:
+        path = studio.preset_path(req.preset)
+    elif req.resume and (run_dir / "spec.yaml").is_file():
+        path = run_dir / "spec.yaml"
+    else:
+        raise ApiError(400, "spec: required (a path inside specs/), or preset")
+    studio.workspace.load_spec_file(path)
+    return path
+
+
+def check_can_start(studio: Studio, req: StartRequest, run_dir: Path) -> None:
+    """409 unless the run may start: not running, new (or resumed), a checkpoint to resume."""
+    if studio.runs.status(req.name) == "running":
+        raise ApiError(409, f"run {req.name!r} is already running")
+    if run_dir.exists() and any(run_dir.iterdir()) and not req.resume:
+        raise ApiError(409, f"run {req.name!r} exists (send resume: true to continue it)")
+    if req.resume and not (run_dir / "checkpoints").is_dir():
+        raise ApiError(409, f"run {req.name!r} has no checkpoint to resume from")
+
+
+def since_of(query) -> int:
+    """The ``since`` query parameter: a row index, 0 by default."""
+    try:
+        since = int(query.get("since", "0"))
+    except ValueError:
+        raise ApiError(400, "since: must be a whole number") from None
+    if since < 0:
+        raise ApiError(400, "since: must be >= 0")
+    return since
+
+
+async def runs_list(request):
+    runs = studio_of(request).runs
+    return JSONResponse(await asyncio.to_thread(lambda: [runs.info(n) for n in runs.names()]))
+
+
+async def run_get(request):
+    studio = studio_of(request)
+    d = studio.existing_run_dir(request.path_params["name"])
+    out = await asyncio.to_thread(studio.runs.info, d.name)
+    out["log_tail"] = studio.runs.log_tail(d.name)
+    return JSONResponse(out)
+
+
+async def run_start(request):
+    studio = studio_of(request)
+    req = StartRequest.parse(await read_body(request))
+    run_dir = studio.run_dir(req.name)
+    spec_path = spec_to_train(studio, req, run_dir)
+    check_can_start(studio, req, run_dir)
+    try:
+        out = await asyncio.to_thread(studio.runs.start, req.name, spec_path, req.steps, req.resume)
+    except RuntimeError as err:
+        raise ApiError(409, str(err)) from None
+    return JSONResponse(out, status_code=202)
+
+
+async def run_stop(request):
+    studio = studio_of(request)
+    d = studio.existing_run_dir(request.path_params["name"])
+    if not studio.runs.stop(d.name):
+        raise ApiError(409, f"run {d.name!r} is not running")
+    return JSONResponse({"name": d.name, "status": "stopping", "signal": "SIGINT"}, status_code=202)
+
+
+async def run_metrics(request):
+    studio = studio_of(request)
+    d = studio.existing_run_dir(request.path_params["name"])
+    since = since_of(request.query_params)
+    rows, n = await asyncio.to_thread(read_rows, d / "metrics.jsonl", since)
+    return JSONResponse({"rows": rows, "since": since, "next": n, "status": studio.runs.status(d.name)})
+
+
+async def refuse_messages(socket: WebSocket) -> None:
+    """Until the client leaves: answer anything it sends with an error (never drop it)."""
+    while True:
+        msg = await socket.receive()
+        if msg["type"] == "websocket.disconnect":
+            return
+        await socket.send_json({"type": "error", "error": "this socket takes no messages"})
+
+
+async def send_metrics(socket: WebSocket, studio: Studio, name: str, reader: MetricsReader,
+                       until: asyncio.Task) -> None:
+    """Every POLL_S until ``until`` is done: the new rows, and the status when it changes."""
+    status = None
+    while not until.done():
+        rows, reset = await asyncio.to_thread(reader.poll)
+        if rows or reset:
+            await socket.send_json({"type": "metrics", "rows": rows, "reset": reset,
+                                    "next": reader.count})
+        now = studio.runs.status(name)
+        if now != status:
+            status = now
+            await socket.send_json({"type": "status", "status": status})
+        await asyncio.wait({until}, timeout=POLL_S)
+
+
+async def ws_metrics(socket: WebSocket):
+    await socket.accept()
+    studio = studio_of(socket)
+    try:
+        d = studio.run_dir(socket.path_params["name"])
+        since = int(socket.query_params.get("since", "0"))
+    except (PathRefused, ValueError) as err:
+        await socket.send_json({"type": "error", "error": str(err)})
+        await socket.close(code=1008)
+        return
+    listener = asyncio.create_task(refuse_messages(socket))
+    try:
+        await send_metrics(socket, studio, d.name, MetricsReader(d / "metrics.jsonl", since), listener)
+    except (WebSocketDisconnect, RuntimeError):
+        pass
+    finally:
+        listener.cancel()
+
+
+routes = [
+    Route("/api/runs", runs_list, methods=["GET"]),
+    Route("/api/runs", run_start, methods=["POST"]),
+    Route("/api/runs/{name}", run_get),
+    Route("/api/runs/{name}/stop", run_stop, methods=["POST"]),
+    Route("/api/runs/{name}/metrics", run_metrics),
+    WebSocketRoute("/ws/runs/{name}/metrics", ws_metrics),
+]
