@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from anima.rewards import conditional, evaluate_terms, normalized, satisfied
+from anima.rewards import conditional, evaluate_terms, normalized, satisfied, term_table
+from anima.spec import RewardTerm
 
 finite = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
 
@@ -87,3 +88,60 @@ def test_vectorized_terms_match_scalar_formula():
     terms, r = evaluate_terms(values, table)
     np.testing.assert_allclose(terms, [[0.1, 0.075], [0.4, 0.3]], rtol=1e-6)
     np.testing.assert_allclose(r, [[0.5, 0.5], [1.0, 1.0]], rtol=1e-6)
+
+
+def term():
+    """A random reward term (its name and label do not enter the formula)."""
+    return st.builds(
+        lambda objective, tol, priority: RewardTerm(
+            name="T", label="T", objective=objective, tol_min=tol[0], tol_max=tol[1],
+            priority=priority, auto=False),
+        st.sampled_from(["maximize", "minimize"]), band(), st.floats(0, 1))
+
+
+@st.composite
+def table_and_values(draw, n_terms=st.integers(1, 5), n_rows=st.integers(1, 4)):
+    """(terms, values float64 [B, T]) for T random terms and B rows."""
+    count, rows = draw(n_terms), draw(n_rows)
+    terms = draw(st.lists(term(), min_size=count, max_size=count))
+    values = draw(st.lists(st.lists(finite, min_size=len(terms), max_size=len(terms)),
+                           min_size=rows, max_size=rows))
+    return terms, np.array(values)
+
+
+@settings(max_examples=200, deadline=None)
+@given(table_and_values())
+def test_each_column_of_the_table_is_its_term_alone(case):
+    terms, values = case
+    table = term_table(terms)
+    all_terms, all_r = evaluate_terms(values, table)
+    for k, t in enumerate(terms):
+        lo, hi, p = table["tol_min"][k], table["tol_max"][k], table["priority"][k]
+        v = values[:, k]
+        np.testing.assert_array_equal(all_terms[:, k], conditional(v, t.objective, lo, hi, p))
+        np.testing.assert_array_equal(all_r[:, k], normalized(v, t.objective, lo, hi))
+        r = all_r[:, k]
+        assert np.all((0.0 <= r) & (r <= 1.0))
+        assert np.all((0.0 <= all_terms[:, k]) & (all_terms[:, k] <= p))
+        # how far inside the band the value still is, as a fraction of it (<= 0: past it)
+        inside = (hi - v if t.objective == "maximize" else v - lo) / (hi - lo)
+        assert np.all(satisfied(r[inside <= 0]))
+        assert not np.any(satisfied(r[inside > 2e-6]))
+
+
+@settings(max_examples=50, deadline=None)
+@given(table_and_values(st.just(5), st.just(4)))  # one shape: jax compiles once
+def test_jax_and_numpy_evaluate_the_table_alike(case):
+    terms, values = case
+    table = term_table(terms)
+    expected_terms, expected_r = evaluate_terms(values, table)
+    got_terms, got_r = evaluate_terms(jnp.asarray(values, jnp.float32), table)
+    np.testing.assert_allclose(np.asarray(got_terms), expected_terms, rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(np.asarray(got_r), expected_r, rtol=1e-4, atol=1e-5)
+
+
+def test_satisfied_on_numpy_and_jax():
+    r = [1.0, 1.0 - 1e-7, 0.999, 0.0]
+    expected = [True, True, False, False]
+    assert satisfied(np.array(r)).tolist() == expected
+    assert np.asarray(satisfied(jnp.array(r))).tolist() == expected

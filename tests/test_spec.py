@@ -4,7 +4,6 @@ one hand-written message per validation rule."""
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import pytest
@@ -517,15 +516,6 @@ def test_scene_range_errors_name_the_option():
     with pytest.raises(S.SpecError) as info:
         S.loads(RT + "scene: {type: stairs, steps: 0}\n")
     assert info.value.path == "scene.steps"
-
-
-def test_scene_table_falls_back_when_scenes_module_is_missing(monkeypatch):
-    monkeypatch.setitem(sys.modules, "anima.scenes", None)  # import anima.scenes now fails
-    assert S._scene_table()[0] is S._FALLBACK_SCENES
-    spec = S.loads(RT + "scene: {type: doors, walls: 5}\n")
-    assert spec.scene.options == {**S._FALLBACK_SCENES["doors"], "walls": 5}
-    assert error(RT + "scene: {type: stairs, width: 3}\n") == (
-        "scene.width: unknown key (known keys: type, step_height, step_depth, steps, start)")
 
 
 def test_first_error_is_reported_in_section_order():

@@ -1,0 +1,72 @@
+"""Warnings: things a spec may say that load but probably do not do what the user
+wants. Each is one line; ``anima check`` and the studio show them."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from anima.spec.errors import num
+
+if TYPE_CHECKING:
+    from anima.spec.models import RealtimeInfo, RealtimePosition, Spec
+
+    Items = tuple[tuple[str, int, RealtimeInfo | RealtimePosition], ...]
+
+
+def warnings(spec: Spec) -> tuple[str, ...]:
+    """Every warning of ``spec``: rewards, then real-time items, poses, priorities."""
+    items = spec.realtime_items()
+    out = _rewards_on_steered_labels(spec, items)
+    for n in range(len(items)):
+        out += _item_warnings(spec, items, n)
+    out += [f"poses.{name} replaces the {spec.character}'s built-in pose {name!r}"
+            for name in spec.poses if name in spec.character_desc.poses]
+    terms = spec.reward_terms()
+    if terms and all(t.priority == 0 for t in terms):
+        out.append("rewards: every priority is 0, so the step reward is always 0")
+    return tuple(out)
+
+
+def _rewards_on_steered_labels(spec: Spec, items: Items) -> list[str]:
+    return [f"rewards[{i}] ({reward.label}) acts on the label of {section}[{j}]: "
+            f"the reward drives {reward.label} toward its tolerance while the "
+            "real-time target steers it (the seed's §5.2.2 conflict)"
+            for i, reward in enumerate(spec.rewards)
+            for section, j, item in items if item.label == reward.label]
+
+
+def _item_warnings(spec: Spec, items: Items, n: int) -> list[str]:
+    """Warnings of the n-th real-time item (``items[n]``)."""
+    section, i, item = items[n]
+    where = f"{section}[{i}] ({item.label})"
+    out = [f"{where} repeats the label of {other_section}[{j}]: two targets steer the same quantity"
+           for other_section, j, other in items[:n] if other.label == item.label][:1]
+    if "period_s" in item.model_fields_set and item.generation != "sweep":
+        out.append(f"{where}: period_s is ignored unless generation is sweep")
+    if "interval_s" in item.model_fields_set and item.generation != "random_during_episode":
+        out.append(f"{where}: interval_s is ignored unless generation is random_during_episode")
+    if item.generation == "random_during_episode":
+        out += _drift(where, section, item)
+        if item.interval_s >= spec.termination.max_seconds:
+            out.append(f"{where}: interval_s {num(item.interval_s)} >= "
+                       f"termination.max_seconds {num(spec.termination.max_seconds)}, "
+                       "so the target never changes during an episode")
+    return out
+
+
+def _drift(where: str, section: str, item: RealtimeInfo | RealtimePosition) -> list[str]:
+    """random_during_episode adds offsets in [min, max] to the target: offsets that
+    never change sign (along some axis that counts) walk the target away forever."""
+    lo, hi = item.min, item.max
+    if section == "realtime_info":
+        if lo > 0 or hi < 0:
+            return [f"{where}: random_during_episode offsets in [{num(lo)}, {num(hi)}] "
+                    "never change sign, so the target drifts without bound"]
+        return []
+    axes = range(2 if item.horizontal_only else 3)
+    one_sided = [a for a in axes if lo[a] > 0 or hi[a] < 0]
+    if not one_sided:
+        return []
+    a = one_sided[0]
+    return [f"{where}: random_during_episode offsets in [{num(lo[a])}, {num(hi[a])}] "
+            f"along {'xyz'[a]} never change sign, so the target drifts without bound"]

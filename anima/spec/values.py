@@ -1,0 +1,129 @@
+"""The value types of spec fields. Each rejects what a YAML typo produces (strings,
+booleans, nan, inf) with its own one-line rule, raised as a ValueError that pydantic
+carries to :func:`anima.spec.errors.from_validation_error`."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Annotated, Any, Literal, Mapping, Sequence
+
+from pydantic import BeforeValidator
+
+from anima.spec.errors import fail, hint, num, show, show_key, suggest
+
+
+def check_keys(data: Mapping, known: Sequence[str]) -> None:
+    """Reject a key that is not in ``known``, with a did-you-mean."""
+    for key in data:
+        if key not in known:
+            raise fail("unknown key" + hint(key, known, "known keys"), show_key(key))
+
+
+def number(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"must be a number (got {show(value)})")
+    try:
+        out = float(value)
+    except OverflowError:
+        raise ValueError(f"must be a finite number (got {show(value)})") from None
+    if not math.isfinite(out):
+        raise ValueError(f"must be a finite number (got {show(value)})")
+    return out
+
+
+def bounded(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False):
+    """A number at least ``lo`` (above it when ``lo_open``), and at most ``hi`` if given."""
+    def check(value: Any) -> float:
+        out = number(value)
+        if hi is not None:  # an interval
+            left, right = ("(" if lo_open else "["), "]"
+            if out > hi or out < lo or (lo_open and out == lo):
+                raise ValueError(f"must be in {left}{lo:g}, {hi:g}{right} (got {num(out)})")
+        elif lo is not None and (out < lo or (lo_open and out == lo)):
+            raise ValueError(f"must be {'>' if lo_open else '>='} {lo:g} (got {num(out)})")
+        return out
+    return check
+
+
+def integer(value: Any, *, positive: bool = False) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"must be an integer (got {show(value)})")
+    if not isinstance(value, numbers.Integral):
+        if not math.isfinite(value) or value != int(value):
+            raise ValueError(f"must be an integer (got {show(value)})")
+    out = int(value)  # 2e6 and 2.0 are integers too
+    if positive and out <= 0:
+        raise ValueError(f"must be > 0 (got {out})")
+    return out
+
+
+def boolean(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"must be true or false (got {show(value)})")
+    return value
+
+
+def string(value: Any) -> str:
+    if not isinstance(value, str):
+        raise ValueError(f"must be a string (got {show(value)})")
+    return value
+
+
+def choice(*options: str):
+    """One of ``options``, exactly as spelled, with a did-you-mean."""
+    def check(value: Any) -> str:
+        if isinstance(value, str) and value in options:
+            return value
+        allowed = ", ".join(repr(o) for o in options)
+        guess = suggest(value, options)
+        extra = f"; did you mean {guess!r}?" if guess is not None else ""
+        raise ValueError(f"must be one of {allowed} (got {show(value)}{extra})")
+    return check
+
+
+def vec3(value: Any) -> Any:
+    if not isinstance(value, (list, tuple)):
+        raise ValueError(f"must be a list of 3 numbers (got {show(value)})")
+    if len(value) != 3:
+        raise ValueError(f"must be a list of 3 numbers (got {len(value)})")
+    return value
+
+
+def sequence(value: Any) -> Any:
+    if not isinstance(value, (list, tuple)):
+        raise ValueError(f"must be a list (got {show(value)})")
+    return value
+
+
+def mapping(value: Any) -> Any:
+    if not isinstance(value, Mapping):
+        raise ValueError(f"must be a mapping (got {show(value)})")
+    return value
+
+
+def none_is_empty(value: Any) -> Any:
+    """A section written with nothing under it (``termination:``) is an empty one."""
+    return {} if value is None else value
+
+
+Number = Annotated[float, BeforeValidator(number)]
+Positive = Annotated[float, BeforeValidator(bounded(0.0, lo_open=True))]
+NonNegative = Annotated[float, BeforeValidator(bounded(0.0))]
+Priority = Annotated[float, BeforeValidator(bounded(0.0, 1.0))]
+UnitOpen = Annotated[float, BeforeValidator(bounded(0.0, 1.0, lo_open=True))]  # (0, 1]
+Integer = Annotated[int, BeforeValidator(integer)]
+PositiveInt = Annotated[int, BeforeValidator(lambda v: integer(v, positive=True))]
+Bool = Annotated[bool, BeforeValidator(boolean)]
+Str = Annotated[str, BeforeValidator(string)]
+Vec3 = Annotated[tuple[Number, Number, Number], BeforeValidator(vec3)]
+
+GENERATIONS = ("random_at_episode_start", "sweep", "random_during_episode")
+Generation = Annotated[
+    Literal["random_at_episode_start", "sweep", "random_during_episode"],
+    BeforeValidator(choice(*GENERATIONS)),
+]
+Objective = Annotated[Literal["maximize", "minimize"], BeforeValidator(choice("maximize", "minimize"))]
+SymmetryMode = Literal["S", "A", "none"]
+LockKind = Literal["rotation", "translation"]
+LOCK_KINDS: tuple[LockKind, ...] = ("rotation", "translation")
