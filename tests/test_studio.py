@@ -636,6 +636,53 @@ def test_check_resolves_files_against_the_given_path(env):
     assert not (ws / "specs" / "new").exists()
 
 
+# -- the page's spec types ------------------------------------------------------------------------
+
+def _fits(value, schema, defs) -> bool:
+    """Whether ``value`` fits ``schema`` (the JSON-schema subset pydantic writes)."""
+    if "$ref" in schema:
+        return _fits(value, defs[schema["$ref"].rsplit("/", 1)[1]], defs)
+    if "anyOf" in schema:
+        return any(_fits(value, s, defs) for s in schema["anyOf"])
+    if "enum" in schema:
+        return value in schema["enum"]
+    kind = schema["type"]
+    if kind == "object":
+        props, extra = schema.get("properties", {}), schema.get("additionalProperties", True)
+        return isinstance(value, dict) and set(schema.get("required", ())) <= set(value) and all(
+            _fits(v, props[k], defs) if k in props else extra is True or (extra and _fits(v, extra, defs))
+            for k, v in value.items())
+    if kind == "array":
+        items = schema.get("prefixItems") or [schema["items"]] * len(value)
+        return isinstance(value, list) and len(items) == len(value) and all(
+            _fits(v, s, defs) for v, s in zip(value, items))
+    types = {"string": str, "number": (int, float), "integer": int, "boolean": bool, "null": type(None)}
+    return isinstance(value, types[kind]) and not (kind in ("number", "integer") and isinstance(value, bool))
+
+
+def test_page_spec_types_are_current():
+    from anima.studio import spec_schema
+
+    stale = "stale: regenerate it with `python -m anima.studio.spec_schema`"
+    assert spec_schema.TYPESCRIPT_FILE.read_text() == spec_schema.typescript(
+        spec_schema.yaml_form_schema()), stale
+
+
+def test_spec_schema_describes_the_yaml_form():
+    """Every preset's YAML form (to_dict) fits the schema the page's types are written
+    from; the model's own fields (base_dir, poses_file, ...) are not in it."""
+    from anima.studio.spec_schema import yaml_form_schema
+
+    schema = yaml_form_schema()
+    presets = sorted((Path(cli_lib.__file__).parent.parent / "presets").glob("*.yaml"))
+    forms = [spec_lib.to_dict(spec_lib.load(p)) for p in presets] + [spec_lib.to_dict(spec_lib.from_dict(SPEC))]
+    for form in forms:
+        assert _fits(form, schema, schema["$defs"]), form
+    assert not _fits({"base_dir": "."}, schema, schema["$defs"])
+    assert not _fits({"scene": {"type": "stairs", "steps": "ten"}}, schema, schema["$defs"])
+    assert _fits({"scene": "stairs", "initial_pose": {"spine_flex": 10}}, schema, schema["$defs"])
+
+
 def test_shipped_trained_presets_are_copied_into_a_new_workspace(tmp_path):
     from anima.studio.workspace import Workspace, trained_presets
 

@@ -128,6 +128,7 @@ class Runs:
         d = self.root / name
         last, n = last_row(d / METRICS)
         proc = self.procs.get(name)
+        returncode = None if proc is None else proc.poll()
         status = self.status(name)
         step, rate = last.get("step"), last.get("Perf/steps_per_s")
         total = self.steps_total(name)
@@ -138,7 +139,7 @@ class Runs:
         return {
             "name": name,
             "status": status,
-            "finished": status == "stopped" and reached,
+            "finished": status == "stopped" and (reached or returncode == 0),  # 0: trained to the end
             "step": step,
             "steps_total": total,
             "eta_s": eta,
@@ -147,7 +148,7 @@ class Runs:
             "metrics_rows": n,
             "has_checkpoint": (d / "checkpoints").is_dir() and any((d / "checkpoints").iterdir()),
             "has_spec": (d / "spec.yaml").is_file(),
-            "returncode": None if proc is None else proc.poll(),
+            "returncode": returncode,
         }
 
     def names(self) -> list[str]:

@@ -61,11 +61,17 @@ def test_build_spec_inline_error_save(page, studio):
         "must be greater than tol_min", timeout=SLOW)
     _field(page, "realtime_info[0].error_reward.tol_max").fill("2.5")
     _wait_valid(page)
+    # the item's hint and the auto term's values are the server's (its check report)
+    expect(page.get_by_test_id("rt-row-0").locator(".hint")).to_have_text(
+        "→ CoMVelXError: tol 0.04…2.5, priority 0.4")
 
     # a real-time position adds an auto term; removing it takes the term away
     page.get_by_test_id("rp-add").click()
     expect(page.get_by_test_id("reward-row-LeftHandError")).to_have_count(1)
     _wait_valid(page)
+    for key, default in (("tol_min", "0.2"), ("tol_max", "2"), ("priority", "0.3")):  # the spec's
+        expect(_field(page, f"realtime_positions[0].error_reward.{key}")).to_have_attribute(
+            "placeholder", default)
     page.get_by_test_id("rp-remove-0").click()
     expect(page.get_by_test_id("reward-row-LeftHandError")).to_have_count(0)
 

@@ -29,6 +29,8 @@ def test_start_training_and_see_points(page, studio):
     source = page.get_by_test_id("train-source")
     expect(source.locator('option[value="spec:e2e-tiny.yaml"]')).to_have_count(1, timeout=30_000)
     source.select_option("spec:e2e-tiny.yaml")
+    # a run is named after its spec unless the user names it
+    expect(page.get_by_test_id("train-name")).to_have_attribute("placeholder", "e2e-tiny")
     page.get_by_test_id("train-name").fill("e2e-tiny")
     page.get_by_test_id("train-steps").fill("4096")
     page.get_by_test_id("train-start").click()
@@ -45,6 +47,10 @@ def test_start_training_and_see_points(page, studio):
     row = page.get_by_test_id("run-row-e2e-tiny")
     expect(row).to_have_attribute("data-status", "stopped", timeout=TRAIN_TIMEOUT)
     expect(row).to_contain_text("4,096")
+    expect(row.locator("td").nth(1)).to_have_text("finished", timeout=30_000)  # not "stopped (0)"
+    # the next run of that spec would be e2e-tiny-2
+    page.get_by_test_id("train-name").fill("")
+    expect(page.get_by_test_id("train-name")).to_have_attribute("placeholder", "e2e-tiny-2")
 
     # resume it a little further from the page: more points arrive on the same curves
     page.get_by_test_id("train-steps").fill(str(4096 + 64))

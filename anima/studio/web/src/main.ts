@@ -3,7 +3,7 @@ import "./style.css";
 import { Api } from "./api";
 import type { Ctx, TabName } from "./ctx";
 import { SpecStore } from "./store";
-import { mount as mountSpec } from "./views/spec";
+import { mount as mountSpec } from "./views/spec/index";
 import { mount as mountPose } from "./views/pose";
 import { mount as mountTraining } from "./views/training";
 import { mountPlay } from "./play/view";

@@ -1,11 +1,12 @@
 import { describe, expect, it } from "vitest";
+import type { CheckReport } from "./apitypes";
 import {
-  applyInitialPose, cleanSpec, contactsOf, setContact, clone, fieldForError, joinPath, libraryRef, locksOf, parsePath,
-  rewardRows, sameData, setErrorReward, setLock, setSymmetry, symmetryOf,
+  type RewardRow, type SpecDraft, applyInitialPose, cleanSpec, contactsOf, setContact, clone, fieldForError, joinPath, libraryRef, locksOf, parsePath,
+  rewardRows, setErrorReward, setLock, setSymmetry, symmetryOf,
 } from "./specmodel";
 
 // The YAML form of presets/velocity-run.yaml as the server's /api/presets returns it.
-const VELOCITY = {
+const VELOCITY: SpecDraft = {
   character: "walker",
   realtime_info: [{
     label: "CoMVelX", min: 0.0, max: 3.0, generation: "sweep", period_s: 10.0,
@@ -39,34 +40,70 @@ describe("error path -> field", () => {
   });
 });
 
-describe("auto reward terms", () => {
-  it("derives one <Label>Error per real-time item after the manual rewards", () => {
-    const rows = rewardRows(VELOCITY);
-    expect(rows.map((r) => [r.name, r.auto])).toEqual([["HeadHeightRelFeet", false], ["CoMVelXError", true]]);
-    expect(rows[1]).toMatchObject({ objective: "minimize", tol_min: 0.04, tol_max: 2.0, priority: 0.4,
-      path: "realtime_info[0].error_reward", source: ["realtime_info", 0] });
+// What POST /api/check answers for VELOCITY (anima.spec.check_report), the parts the
+// rewards list reads.
+const VELOCITY_REPORT: CheckReport = {
+  obs_dim: 77, action_dim: 22, full_action_dim: 42,
+  rewards: [
+    { name: "HeadHeightRelFeet", label: "HeadHeightRelFeet", objective: "maximize", tol_min: 0.0, tol_max: 2.0, priority: 0.1, auto: false },
+    { name: "CoMVelXError", label: "CoMVelX", objective: "minimize", tol_min: 0.04, tol_max: 2.0, priority: 0.4, auto: true },
+  ],
+  realtime_info: [{ label: "CoMVelX", min: 0.0, max: 3.0, generation: "sweep", period_s: 10.0 }],
+  realtime_positions: [],
+  warnings: [],
+};
+
+const terms = (rows: RewardRow[]) => rows.map((r) => [r.path, r.term?.name ?? null]);
+
+describe("reward rows", () => {
+  it("pairs each manual reward and each real-time item's auto term with the report's term", () => {
+    const rows = rewardRows(VELOCITY, VELOCITY_REPORT);
+    expect(terms(rows)).toEqual([["rewards[0]", "HeadHeightRelFeet"], ["realtime_info[0].error_reward", "CoMVelXError"]]);
+    expect(rows[1].place).toEqual({ kind: "auto", section: "realtime_info", index: 0 });
+    expect(rows[1].term).toMatchObject({ objective: "minimize", tol_min: 0.04, priority: 0.4 });
   });
-  it("uses the defaults without error_reward, positions after scalars, numbers repeats", () => {
+  it("puts the positions' auto terms after the scalars', as the report lists them", () => {
     const spec = {
+      realtime_info: [{ label: "CoMVelX", min: 0, max: 1 }],
       realtime_positions: [{ label: "LeftHand", min: [0, 0, 0], max: [1, 1, 1] }],
-      realtime_info: [{ label: "CoMVelX", min: 0, max: 1 }, { label: "CoMVelX", min: 0, max: 2 }],
     };
-    const rows = rewardRows(spec);
-    expect(rows.map((r) => r.name)).toEqual(["CoMVelXError", "CoMVelXError#2", "LeftHandError"]);
-    expect(rows[2]).toMatchObject({ tol_min: 0.2, tol_max: 2.0, priority: 0.3, path: "realtime_positions[0].error_reward" });
+    const report: CheckReport = {
+      ...VELOCITY_REPORT,
+      rewards: [
+        { name: "CoMVelXError", label: "CoMVelX", objective: "minimize", tol_min: 0.2, tol_max: 2.0, priority: 0.3, auto: true },
+        { name: "LeftHandError", label: "LeftHand", objective: "minimize", tol_min: 0.2, tol_max: 2.0, priority: 0.3, auto: true },
+      ],
+      realtime_info: [{ label: "CoMVelX", min: 0, max: 1 }],
+      realtime_positions: [{ label: "LeftHand", min: [0, 0, 0], max: [1, 1, 1] }],
+    };
+    expect(terms(rewardRows(spec, report))).toEqual([
+      ["realtime_info[0].error_reward", "CoMVelXError"], ["realtime_positions[0].error_reward", "LeftHandError"]]);
+  });
+  it("has a row but no term for what the report does not cover yet", () => {
+    const spec = clone(VELOCITY);
+    spec.realtime_positions = [{ label: "LeftHand", min: [0, 0, 0], max: [1, 1, 1] }];
+    spec.rewards!.push({ label: "CoMVelX", objective: "maximize", tol_min: 0, tol_max: 1, priority: 0.1 });
+    expect(terms(rewardRows(spec, VELOCITY_REPORT))).toEqual([["rewards[0]", "HeadHeightRelFeet"],
+      ["rewards[1]", null], ["realtime_info[0].error_reward", "CoMVelXError"], ["realtime_positions[0].error_reward", null]]);
+    expect(terms(rewardRows(VELOCITY, null))).toEqual([["rewards[0]", null], ["realtime_info[0].error_reward", null]]);
+  });
+  it("drops a term whose place now holds another label (the spec changed since the check)", () => {
+    const spec = clone(VELOCITY);
+    spec.realtime_info![0].label = "CoMVelY";
+    spec.rewards![0].label = "CoMVelX";
+    expect(terms(rewardRows(spec, VELOCITY_REPORT))).toEqual([["rewards[0]", null], ["realtime_info[0].error_reward", null]]);
   });
   it("vanishes with its item", () => {
     const spec = clone(VELOCITY);
-    spec.realtime_info.splice(0, 1);
-    expect(rewardRows(spec).map((r) => r.name)).toEqual(["HeadHeightRelFeet"]);
+    spec.realtime_info!.splice(0, 1);
+    expect(terms(rewardRows(spec, VELOCITY_REPORT))).toEqual([["rewards[0]", "HeadHeightRelFeet"]]);
   });
   it("edits the item's error_reward; clearing every value drops it", () => {
-    const spec: any = { realtime_info: [{ label: "CoMVelX", min: 0, max: 1 }] };
+    const spec: SpecDraft = { realtime_info: [{ label: "CoMVelX", min: 0, max: 1 }] };
     setErrorReward(spec, "realtime_info", 0, "tol_max", 3);
-    expect(spec.realtime_info[0].error_reward).toEqual({ tol_max: 3 });
-    expect(rewardRows(spec)[0].tol_max).toBe(3);
+    expect(spec.realtime_info![0].error_reward).toEqual({ tol_max: 3 });
     setErrorReward(spec, "realtime_info", 0, "tol_max", null);
-    expect("error_reward" in spec.realtime_info[0]).toBe(false);
+    expect("error_reward" in spec.realtime_info![0]).toBe(false);
   });
 });
 
@@ -106,7 +143,6 @@ describe("locks", () => {
 describe("spec state <-> YAML form", () => {
   it("a server YAML form passes through unchanged", () => {
     expect(cleanSpec(clone(VELOCITY))).toEqual(VELOCITY);
-    expect(sameData(cleanSpec(VELOCITY), VELOCITY)).toBe(true);
   });
   it("drops empty sections and empty error_reward, keeps wrong values for the server", () => {
     const state: any = { ...clone(VELOCITY), realtime_positions: [], locks: {}, physics: {}, training: undefined };
@@ -114,8 +150,8 @@ describe("spec state <-> YAML form", () => {
     state.rewards[0].tol_min = null;
     const out = cleanSpec(state);
     expect(Object.keys(out).sort()).toEqual(["character", "realtime_info", "rewards"]);
-    expect("error_reward" in out.realtime_info[0]).toBe(false);
-    expect(out.rewards[0].tol_min).toBeNull();
+    expect("error_reward" in out.realtime_info![0]).toBe(false);
+    expect(out.rewards![0].tol_min).toBeNull();
   });
   it("keeps an empty inline initial pose (every DoF at 0)", () => {
     expect(cleanSpec({ initial_pose: {}, rewards: [] })).toEqual({ initial_pose: {} });

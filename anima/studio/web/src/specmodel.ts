@@ -1,63 +1,67 @@
 // Pure functions over the spec's YAML form (the object anima.spec.to_dict returns):
-// derived reward terms, error paths -> fields, symmetry and locks toggles, the
-// initial pose, and cleaning the state before it is sent.
+// the rows of the rewards list paired with the server's check report, error paths ->
+// fields, symmetry and locks toggles, the initial pose, and cleaning the state before
+// it is sent.
+import type { CheckReport, ReportTerm } from "./apitypes";
+import type { RealtimeInfo, RealtimePosition, Reward, SpecForm, Termination } from "./spec.generated";
 
-export type SpecForm = Record<string, any>;
+export type { SpecForm };
 
-export const ERROR_DEFAULTS = { tol_min: 0.2, tol_max: 2.0, priority: 0.3 };
-export const GENERATIONS = ["random_at_episode_start", "sweep", "random_during_episode"] as const;
+/** The editor's copy of a spec: the YAML form's shape, each value as the user left it
+ * (a number field may hold the text typed, or null when empty; a choice any string)
+ * until the server names it wrong. */
+export type Draft<T> = T extends number ? number | string | null
+  : T extends string ? string
+    : T extends (infer U)[] ? Draft<U>[]
+      : T extends object ? { [K in keyof T]: Draft<T[K]> }
+        : T;
+export type SpecDraft = Draft<SpecForm>;
+export type RealtimeDraft = Draft<RealtimeInfo> | Draft<RealtimePosition>;
+
 export const REALTIME_SECTIONS = ["realtime_info", "realtime_positions"] as const;
 export type RealtimeSection = (typeof REALTIME_SECTIONS)[number];
 
+/** Where a reward term comes from: a manual reward, or a real-time item's auto term. */
+export type RewardPlace =
+  | { kind: "manual"; index: number }
+  | { kind: "auto"; section: RealtimeSection; index: number };
+
 export interface RewardRow {
-  name: string; // the term's name as the trainer reports it (Rewards/<name>)
-  label: string;
-  objective: "maximize" | "minimize";
-  tol_min: number | null;
-  tol_max: number | null;
-  priority: number | null;
-  auto: boolean;
-  /** where its tolerances live: "rewards[i]" or "realtime_info[i].error_reward" */
+  place: RewardPlace;
+  /** where its values live: "rewards[i]" or "realtime_info[i].error_reward" */
   path: string;
-  source: [RealtimeSection, number] | null;
-  index: number; // index in rewards[] (manual) or in its section (auto)
+  /** the term the server derived (its name, and its values with the defaults filled in);
+   * null while no check of the current spec covers it */
+  term: ReportTerm | null;
 }
 
-/** Every reward term, as anima.spec.Spec.reward_terms derives them: the manual rewards
- * in order, then one auto `<Label>Error` term per real-time item (realtime_info first),
- * with the item's error_reward (or the defaults); repeated names get #2, #3. */
-export function rewardRows(spec: SpecForm): RewardRow[] {
-  const rows: RewardRow[] = [];
-  (spec.rewards ?? []).forEach((r: any, i: number) => {
-    rows.push({
-      name: String(r?.label ?? ""), label: String(r?.label ?? ""), objective: r?.objective ?? "maximize",
-      tol_min: r?.tol_min ?? null, tol_max: r?.tol_max ?? null, priority: r?.priority ?? null,
-      auto: false, path: `rewards[${i}]`, source: null, index: i,
-    });
-  });
+/** The rows of the rewards list: each manual reward, then the auto error term of each
+ * real-time item (realtime_info first), each paired with its term in ``report``. The
+ * report lists the terms in that order; a term is paired only while its label is still
+ * the one at that place (the spec may have changed since its last valid check). */
+export function rewardRows(spec: SpecDraft, report: CheckReport | null): RewardRow[] {
+  const terms = report?.rewards ?? [];
+  const manual = terms.filter((t) => !t.auto);
+  const auto = terms.filter((t) => t.auto);
+  const offset = { realtime_info: 0, realtime_positions: report?.realtime_info.length ?? 0 };
+  const same = (term: ReportTerm | undefined, label: unknown) => (term && term.label === label ? term : null);
+  const rows: RewardRow[] = (spec.rewards ?? []).map((r, index) => ({
+    place: { kind: "manual", index }, path: `rewards[${index}]`, term: same(manual[index], r?.label),
+  }));
   for (const section of REALTIME_SECTIONS) {
-    (spec[section] ?? []).forEach((it: any, i: number) => {
-      const e = it?.error_reward ?? {};
-      rows.push({
-        name: `${it?.label ?? ""}Error`, label: String(it?.label ?? ""), objective: "minimize",
-        tol_min: e.tol_min ?? ERROR_DEFAULTS.tol_min, tol_max: e.tol_max ?? ERROR_DEFAULTS.tol_max,
-        priority: e.priority ?? ERROR_DEFAULTS.priority,
-        auto: true, path: `${section}[${i}].error_reward`, source: [section, i], index: i,
-      });
-    });
-  }
-  const seen = new Map<string, number>();
-  for (const r of rows) {
-    const n = (seen.get(r.name) ?? 0) + 1;
-    seen.set(r.name, n);
-    if (n > 1) r.name = `${r.name}#${n}`;
+    const items: RealtimeDraft[] = spec[section] ?? [];
+    const known = report ? report[section].length : 0;
+    items.forEach((it, index) => rows.push({
+      place: { kind: "auto", section, index }, path: `${section}[${index}].error_reward`,
+      term: index < known ? same(auto[offset[section] + index], it?.label) : null,
+    }));
   }
   return rows;
 }
 
 /** Set one of an auto term's error_reward values (null: back to its default). */
-export function setErrorReward(spec: SpecForm, section: RealtimeSection, i: number,
-  key: "tol_min" | "tol_max" | "priority", value: number | null): void {
+export function setErrorReward(spec: SpecDraft, section: RealtimeSection, i: number,
+  key: "tol_min" | "tol_max" | "priority", value: number | string | null): void {
   const item = spec[section]?.[i];
   if (!item) return;
   const e = { ...(item.error_reward ?? {}) };
@@ -98,16 +102,16 @@ export function fieldForError(path: string, fields: Iterable<string>): string | 
 }
 
 /** Symmetry checkboxes: S and A of one limb pair are exclusive (one value per pair). */
-export function setSymmetry(spec: SpecForm, pair: string, mode: "S" | "A", checked: boolean): void {
-  const sym: Record<string, string> = { ...(spec.symmetry ?? {}) };
+export function setSymmetry(spec: SpecDraft, pair: string, mode: "S" | "A", checked: boolean): void {
+  const sym: Record<string, string | null> = { ...(spec.symmetry ?? {}) };
   if (checked) sym[pair] = mode;
   else if ((sym[pair] ?? "none").toUpperCase() === mode) delete sym[pair];
   for (const k of Object.keys(sym)) if (sym[k] === "none" || sym[k] == null) delete sym[k];
-  if (Object.keys(sym).length) spec.symmetry = sym;
+  if (Object.keys(sym).length) spec.symmetry = sym as Record<string, string>;
   else delete spec.symmetry;
 }
 
-export function symmetryOf(spec: SpecForm, pair: string): "S" | "A" | "none" {
+export function symmetryOf(spec: SpecDraft, pair: string): "S" | "A" | "none" {
   const v = spec.symmetry?.[pair];
   if (typeof v === "string" && (v.toUpperCase() === "S" || v.toUpperCase() === "A")) return v.toUpperCase() as "S" | "A";
   return "none";
@@ -117,7 +121,7 @@ const LOCK_WORDS: Record<string, "rotation" | "translation"> = {
   r: "rotation", rotation: "rotation", t: "translation", translation: "translation",
 };
 
-export function locksOf(spec: SpecForm, body: string): Set<"rotation" | "translation"> {
+export function locksOf(spec: SpecDraft, body: string): Set<"rotation" | "translation"> {
   const v = spec.locks?.[body];
   const list = typeof v === "string" ? [v] : Array.isArray(v) ? v : [];
   const out = new Set<"rotation" | "translation">();
@@ -126,7 +130,7 @@ export function locksOf(spec: SpecForm, body: string): Set<"rotation" | "transla
 }
 
 /** Locks checkboxes: R (rotation) and T (translation) per body, canonical order. */
-export function setLock(spec: SpecForm, body: string, kind: "rotation" | "translation", checked: boolean): void {
+export function setLock(spec: SpecDraft, body: string, kind: "rotation" | "translation", checked: boolean): void {
   const now = locksOf(spec, body);
   if (checked) now.add(kind);
   else now.delete(kind);
@@ -152,7 +156,7 @@ export function libraryRef(specPath: string): string {
 /** Make the spec start from a pose: a built-in pose by name; a saved pose by name with
  * `poses:` naming the workspace's pose library (or, when the spec holds its own poses
  * mapping, copied into it); an unsaved pose as inline angles. */
-export function applyInitialPose(spec: SpecForm, choice: PoseChoice, specPath = ""): void {
+export function applyInitialPose(spec: SpecDraft, choice: PoseChoice, specPath = ""): void {
   if (choice.kind === "builtin") {
     if (choice.name === "stand") delete spec.initial_pose;
     else spec.initial_pose = choice.name;
@@ -182,11 +186,11 @@ function isEmpty(v: unknown): boolean {
 /** The state as sent to the server: undefined values dropped, empty sections and empty
  * error_reward / training / physics mappings left out (an empty section is an absent
  * one). Values the user left wrong (null, a string) are kept, for the server to name. */
-export function cleanSpec(spec: SpecForm): SpecForm {
-  const walk = (v: any, depth: number): any => {
+export function cleanSpec(spec: SpecDraft): SpecDraft {
+  const walk = (v: unknown, depth: number): unknown => {
     if (Array.isArray(v)) return v.map((x) => walk(x, depth + 1));
     if (v && typeof v === "object") {
-      const out: Record<string, any> = {};
+      const out: Record<string, unknown> = {};
       for (const [k, x] of Object.entries(v)) {
         if (x === undefined) continue;
         const w = walk(x, depth + 1);
@@ -198,25 +202,12 @@ export function cleanSpec(spec: SpecForm): SpecForm {
     }
     return v;
   };
-  return walk(spec, 0);
+  return walk(spec, 0) as SpecDraft;
 }
 
 /** Deep copy of plain JSON data. */
 export function clone<T>(v: T): T {
   return JSON.parse(JSON.stringify(v));
-}
-
-/** Deep equality of plain JSON data (key order ignored). */
-export function sameData(a: any, b: any): boolean {
-  if (a === b) return true;
-  if (Array.isArray(a) || Array.isArray(b)) {
-    return Array.isArray(a) && Array.isArray(b) && a.length === b.length && a.every((x, i) => sameData(x, b[i]));
-  }
-  if (a && b && typeof a === "object" && typeof b === "object") {
-    const ka = Object.keys(a), kb = Object.keys(b);
-    return ka.length === kb.length && ka.every((k) => Object.prototype.hasOwnProperty.call(b, k) && sameData(a[k], b[k]));
-  }
-  return false;
 }
 
 /** A number input's text -> a value: "" -> null, a number, or the text (for the server to refuse). */
@@ -228,32 +219,32 @@ export function parseNumber(text: string): number | string | null {
 }
 
 /** A new real-time scalar, real-time position, or reward row with sensible defaults. */
-export function newRealtimeInfo(label: string): SpecForm {
+export function newRealtimeInfo(label: string): Draft<RealtimeInfo> {
   return { label, min: 0.0, max: 1.0, generation: "random_at_episode_start" };
 }
-export function newRealtimePosition(label: string): SpecForm {
+export function newRealtimePosition(label: string): Draft<RealtimePosition> {
   return { label, min: [0.2, 0.1, 0.8], max: [0.5, 0.4, 1.4], generation: "random_at_episode_start" };
 }
-export function newReward(label: string): SpecForm {
+export function newReward(label: string): Draft<Reward> {
   return { label, objective: "maximize", tol_min: 0.0, tol_max: 1.0, priority: 0.1 };
 }
 
 /** The bodies allowed to touch the ground: the spec's termination.allowed_contacts, or
  * the character's ground_ok when it has none. */
-export function contactsOf(spec: SpecForm, groundOk: string[]): Set<string> {
+export function contactsOf(spec: SpecDraft, groundOk: string[]): Set<string> {
   const v = spec.termination?.allowed_contacts;
   return new Set(Array.isArray(v) ? v : groundOk);
 }
 
 /** Allow or forbid one body's ground contact; the list is left out (the character's
  * default) when it equals ground_ok, and written sorted, as anima.spec.to_dict does. */
-export function setContact(spec: SpecForm, body: string, allowed: boolean, groundOk: string[]): void {
+export function setContact(spec: SpecDraft, body: string, allowed: boolean, groundOk: string[]): void {
   const now = contactsOf(spec, groundOk);
   if (allowed) now.add(body);
   else now.delete(body);
   const list = [...now].sort();
   const def = [...groundOk].sort();
-  const t: Record<string, any> = { ...(spec.termination ?? {}) };
+  const t: Draft<Termination> = { ...(spec.termination ?? {}) };
   if (list.length === def.length && list.every((b, i) => b === def[i])) delete t.allowed_contacts;
   else t.allowed_contacts = list;
   if (Object.keys(t).length) spec.termination = t;

@@ -1,12 +1,11 @@
 // The spec being edited, in its YAML form (what anima.spec.to_dict returns and
 // what /api/check and PUT /api/specs take), shared by the views.
+import type { SpecDraft } from "./specmodel";
 
-export type SpecForm = Record<string, any>;
-
-type Listener = (spec: SpecForm, source: string) => void;
+type Listener = (spec: SpecDraft, source: string) => void;
 
 export class SpecStore {
-  spec: SpecForm = { character: "walker", rewards: [] };
+  spec: SpecDraft = { character: "walker", rewards: [] };
   path = "";
   private listeners: Listener[] = [];
 
@@ -18,13 +17,13 @@ export class SpecStore {
   }
 
   /** Replace the whole spec (a load); ``source`` says who did it. */
-  set(spec: SpecForm, source = "load"): void {
+  set(spec: SpecDraft, source = "load"): void {
     this.spec = spec;
     for (const l of this.listeners) l(this.spec, source);
   }
 
   /** Change the spec in place and tell everyone. */
-  update(fn: (spec: SpecForm) => void, source = "edit"): void {
+  update(fn: (spec: SpecDraft) => void, source = "edit"): void {
     fn(this.spec);
     for (const l of this.listeners) l(this.spec, source);
   }

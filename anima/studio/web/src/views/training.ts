@@ -3,13 +3,9 @@
 import type { Ctx } from "../ctx";
 import { ApiError } from "../api";
 import { h } from "../dom";
+import type { RunInfo } from "../apitypes";
 import { type SeriesMap, chartKeys, formatDuration, polylinePoints, reduceMetrics } from "../metrics";
-
-interface RunInfo {
-  name: string; status: "running" | "stopped"; step: number | null; steps_total?: number | null;
-  eta_s?: number | null; reward: number | null; steps_per_s: number | null; metrics_rows: number;
-  has_checkpoint: boolean; has_spec: boolean; returncode: number | null;
-}
+import { freeRunName, runStatusText, sourceName } from "../runs";
 
 const CHART_W = 280;
 const CHART_H = 90;
@@ -25,6 +21,7 @@ function fmt(v: number | null | undefined, digits = 3): string {
 export function mount(el: HTMLElement, ctx: Ctx): void {
   const { api, store } = ctx;
   const source = h("select", { "data-testid": "train-source" });
+  // left empty, the run is named after its spec (the placeholder shows the name)
   const nameInput = h("input", { type: "text", placeholder: "run name", "data-testid": "train-name", size: 16 });
   const stepsInput = h("input", { type: "number", min: 1, step: 1, placeholder: "spec's steps", "data-testid": "train-steps", class: "num wide" });
   const startBtn = h("button", { class: "primary", "data-testid": "train-start" }, "Start training");
@@ -50,6 +47,11 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
     status.classList.toggle("bad", bad);
   };
 
+  let runNames: string[] = [];
+  const defaultName = () => (source.value ? freeRunName(sourceName(source.value), runNames) : "");
+  const showDefaultName = () => { nameInput.placeholder = defaultName() || "run name"; };
+  source.addEventListener("change", showDefaultName);
+
   let watched: string | null = null;
   let preferred: string | null = null; // the spec the editor saved last: offered first
   store.onChange((_spec, why) => {
@@ -74,6 +76,7 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
     if (preferred && has(preferred)) source.value = preferred;
     else source.value = keep && has(keep) ? keep : editor || source.options[0]?.value || "";
     preferred = null;
+    showDefaultName();
   }
 
   function chart(key: string) {
@@ -198,22 +201,25 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
     } catch {
       return;
     }
-    const names = new Set(runs.map((r) => r.name));
+    runNames = runs.map((r) => r.name);
+    showDefaultName();
+    const names = new Set(runNames);
     for (const [n, r] of rowEls) if (!names.has(n)) { r.tr.remove(); rowEls.delete(n); }
     for (const r of runs) {
       const el = runRow(r.name);
       const step = r.step === null ? "–" : r.steps_total ? `${r.step.toLocaleString("en-US")} / ${r.steps_total.toLocaleString("en-US")}` : r.step.toLocaleString("en-US");
       const texts = [
         r.name,
-        r.status + (r.status === "stopped" && r.returncode !== null ? ` (${r.returncode})` : ""),
+        runStatusText(r),
         step,
         r.steps_per_s ? Math.round(r.steps_per_s).toLocaleString("en-US") : "–",
         r.status === "running" ? formatDuration(r.eta_s) : "–",
         fmt(r.reward),
       ];
       texts.forEach((t, i) => { if (el.cells[i].textContent !== t) el.cells[i].textContent = t; });
-      el.cells[1].className = `st-${r.status}`;
+      el.cells[1].className = `st-${r.status}${r.finished ? " st-finished" : ""}`;
       el.tr.dataset.status = r.status;
+      el.tr.dataset.finished = String(r.finished);
       el.tr.classList.toggle("watched", r.name === watched);
       el.stop.disabled = r.status !== "running";
       el.resume.disabled = r.status === "running" || !r.has_checkpoint;
@@ -223,10 +229,9 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
   }
 
   startBtn.addEventListener("click", async () => {
-    const name = nameInput.value.trim();
-    if (!name) { say("give the run a name", true); return; }
     const [kind, value] = [source.value.slice(0, source.value.indexOf(":")), source.value.slice(source.value.indexOf(":") + 1)];
     if (!value) { say("choose a spec (save one in the Spec tab) or a preset", true); return; }
+    const name = nameInput.value.trim() || defaultName();
     const body: Record<string, unknown> = { name, [kind === "preset" ? "preset" : "spec"]: value };
     if (stepsInput.value.trim()) body.steps = Number(stepsInput.value);
     try {
