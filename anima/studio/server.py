@@ -68,8 +68,9 @@ def route_line(route) -> str:
 
 
 async def api_index(request):
+    routes = [route_line(r) for r in request.app.routes if r.path.startswith(("/api", "/ws"))]
     return JSONResponse({"workspace": str(studio_of(request).workspace.root), "docs": "docs/studio.md",
-                         "routes": [route_line(r) for m in RESOURCES for r in m.routes]})
+                         "routes": routes})
 
 
 def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:

@@ -5,8 +5,6 @@
 import type { CheckReport, ReportTerm } from "./apitypes";
 import type { RealtimeInfo, RealtimePosition, Reward, SpecForm, Termination } from "./spec.generated";
 
-export type { SpecForm };
-
 /** The editor's copy of a spec: the YAML form's shape, each value as the user left it
  * (a number field may hold the text typed, or null when empty; a choice any string)
  * until the server names it wrong. */

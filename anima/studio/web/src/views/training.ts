@@ -4,19 +4,11 @@ import type { Ctx } from "../ctx";
 import { ApiError } from "../api";
 import { h } from "../dom";
 import type { RunInfo } from "../apitypes";
-import { type SeriesMap, chartKeys, formatDuration, polylinePoints, reduceMetrics } from "../metrics";
+import { type SeriesMap, formatDuration, reduceMetrics } from "../metrics";
 import { freeRunName, runStatusText, sourceName } from "../runs";
+import { Charts, fmt } from "./charts";
 
-const CHART_W = 280;
-const CHART_H = 90;
 const POLL_MS = 2000;
-
-function fmt(v: number | null | undefined, digits = 3): string {
-  if (v === null || v === undefined || !Number.isFinite(v)) return "–";
-  const a = Math.abs(v);
-  if (a !== 0 && (a < 1e-3 || a >= 1e5)) return v.toExponential(2);
-  return Number(v.toPrecision(digits + 1)).toString();
-}
 
 export function mount(el: HTMLElement, ctx: Ctx): void {
   const { api, store } = ctx;
@@ -31,7 +23,8 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
     h("thead", {}, h("tr", {}, ...["run", "status", "step", "steps/s", "ETA", "reward", ""].map((t) => h("th", {}, t)))),
     runsBody);
   const chartsTitle = h("h3", { "data-testid": "charts-title" }, "Curves: choose a run");
-  const charts = h("div", { class: "charts", "data-testid": "charts" });
+  const curves = new Charts();
+  const charts = curves.el;
   const logBox = h("pre", { class: "log", "data-testid": "run-log" });
   el.append(
     h("div", { class: "toolbar" },
@@ -59,7 +52,6 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
   });
   let socket: WebSocket | null = null;
   let series: SeriesMap = {};
-  const chartEls = new Map<string, { root: HTMLElement; line: SVGPolylineElement; value: HTMLElement; range: HTMLElement }>();
 
   async function refreshSources(): Promise<void> {
     const [specs, presets] = await Promise.all([
@@ -79,55 +71,11 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
     showDefaultName();
   }
 
-  function chart(key: string) {
-    let c = chartEls.get(key);
-    if (!c) {
-      const svgNS = "http://www.w3.org/2000/svg";
-      const svg = document.createElementNS(svgNS, "svg");
-      svg.setAttribute("viewBox", `0 0 ${CHART_W} ${CHART_H}`);
-      svg.setAttribute("width", String(CHART_W));
-      svg.setAttribute("height", String(CHART_H));
-      const line = document.createElementNS(svgNS, "polyline");
-      line.setAttribute("fill", "none");
-      line.setAttribute("stroke", key.endsWith("/satisfied") ? "#2a9d5b" : key.startsWith("Tracking/") ? "#d1495b" : "#2f6fdf");
-      line.setAttribute("stroke-width", "1.6");
-      svg.appendChild(line);
-      const value = h("span", { class: "chart-value" });
-      const range = h("div", { class: "chart-range" });
-      const root = h("div", { class: "chart", "data-testid": `chart-${key}`, "data-key": key, "data-points": "0" },
-        h("div", { class: "chart-title" }, h("span", {}, key), value));
-      root.appendChild(svg);
-      root.appendChild(range);
-      charts.appendChild(root);
-      c = { root, line, value, range };
-      chartEls.set(key, c);
-    }
-    return c;
-  }
-
-  function drawCharts(): void {
-    const keys = chartKeys(series);
-    for (const [k, c] of chartEls) if (!keys.includes(k)) { c.root.remove(); chartEls.delete(k); }
-    for (const key of keys) {
-      const s = series[key];
-      const c = chart(key);
-      charts.appendChild(c.root); // keep the order
-      c.line.setAttribute("points", polylinePoints(s, CHART_W, CHART_H));
-      c.root.dataset.points = String(s.x.length);
-      c.value.textContent = s.y.length ? fmt(s.y[s.y.length - 1]) : "";
-      if (s.y.length) {
-        c.range.textContent = `y ${fmt(Math.min(...s.y))} … ${fmt(Math.max(...s.y))}   ` +
-          `step ${s.x[0].toLocaleString("en-US")} … ${s.x[s.x.length - 1].toLocaleString("en-US")}`;
-      }
-    }
-  }
-
   function watch(name: string | null): void {
     if (socket) { socket.onclose = null; socket.close(); socket = null; }
     watched = name;
     series = {};
-    for (const c of chartEls.values()) c.root.remove();
-    chartEls.clear();
+    curves.clear();
     charts.dataset.run = name ?? "";
     if (!name) { chartsTitle.textContent = "Curves: choose a run"; return; }
     chartsTitle.textContent = `Curves: ${name}`;
@@ -139,7 +87,7 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
       if (msg.type === "metrics") {
         series = reduceMetrics(series, msg);
         charts.dataset.rows = String(msg.next ?? "");
-        drawCharts();
+        curves.draw(series);
       } else if (msg.type === "status") {
         chartsTitle.textContent = `Curves: ${name} (${msg.status})`;
         charts.dataset.status = msg.status;
