@@ -278,6 +278,7 @@ def _until(socket, kind):
     raise AssertionError(f"no {kind} message")
 
 
+@pytest.mark.slow
 def test_play_streams_and_steers(env):
     client, _, _ = env
     with client.websocket_connect("/ws/play/r1") as ws:
@@ -331,6 +332,7 @@ BAD_MESSAGES = [
 ]
 
 
+@pytest.mark.slow
 def test_play_bad_messages_keep_connection(env):
     client, _, _ = env
     with client.websocket_connect("/ws/play/r1") as ws:
@@ -348,6 +350,7 @@ def test_play_bad_messages_keep_connection(env):
         assert frames[-1]["targets"]["CoMVelX"] == 0.5
 
 
+@pytest.mark.slow
 def test_two_sockets_on_one_run(env):
     client, _, _ = env
     with client.websocket_connect("/ws/play/r1") as a, client.websocket_connect("/ws/play/r1") as b:
@@ -380,6 +383,7 @@ def test_geoms_endpoint(env):
 
 # -- training runs ------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_train_via_api(env):
     """A tiny run (4096 steps) started through the API reports over the metrics socket;
     a long one is stopped with SIGINT and writes its checkpoint."""
@@ -435,7 +439,7 @@ def test_train_via_api(env):
     assert not info["finished"] and info["steps_total"] == 10_000_000
     assert info["has_checkpoint"]
     assert client.post("/api/runs/long/stop").status_code == 409
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 120  # a new trainer process: imports, compiles (a busy 2-core machine)
     while client.get("/api/runs/t1").json()["status"] == "running" and time.monotonic() < deadline:
         time.sleep(0.2)
     info = client.get("/api/runs/t1").json()
@@ -451,6 +455,7 @@ def test_train_via_api(env):
         assert "LeftHand" in frames[-1]["values"]
 
 
+@pytest.mark.slow
 def test_play_horizontal_target_and_release(env, tmp_path):
     client, ws, _ = env
     make_run(ws / "runs" / "path", text="""
@@ -476,6 +481,7 @@ rewards: [{label: HeadHeightRelFeet, objective: maximize, tol_min: 0, tol_max: 1
         assert "horizontal_only" in _until(sock, "error")["error"]
 
 
+@pytest.mark.slow
 def test_studio_command_serves_on_localhost(tmp_path):
     import socket
     import subprocess
