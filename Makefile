@@ -14,7 +14,7 @@ WEB_OUT    := anima/studio/static/index.html
 NODE_STAMP := $(WEB)/node_modules/.installed-$(shell cat $(WEB)/package.json $(WEB)/package-lock.json | cksum | cut -d' ' -f1)
 WEB_SRC    := $(shell find $(WEB)/src $(WEB)/index.html $(WEB)/vite.config.ts $(WEB)/tsconfig.json -type f 2>/dev/null)
 
-.PHONY: install debs chromium web demo test bench lock clean
+.PHONY: install debs chromium web demo test test-fast bench lock clean
 
 install: debs chromium $(STAMP) web
 
@@ -68,6 +68,12 @@ demo: install
 
 test: install
 	$(BIN)/python -m pytest
+	npm --prefix $(WEB) test
+
+# The tests not marked slow (no training, MJX compilation, browser or subprocess): about
+# two minutes on 2 cores; `make test` runs them all.
+test-fast: install
+	$(BIN)/python -m pytest -m "not slow"
 	npm --prefix $(WEB) test
 
 bench: install

@@ -1,4 +1,4 @@
-"""The ``anima`` command (DESIGN §6).
+"""The ``anima`` command; docs/using.md documents each subcommand and the run directory.
 
 Every user mistake gets one line naming the field and the rule on stderr and
 exit code 2, never a traceback.
@@ -49,7 +49,7 @@ def cmd_labels(args) -> int:
 
 def cmd_check(args) -> int:
     spec = _load_spec(args.spec)
-    if (getattr(args, "backend", None) or spec.physics.backend) == "mjx":
+    if (args.backend or spec.physics.backend) == "mjx":
         from anima.physics import mjx
 
         problems = mjx.spec_problems(spec)
@@ -138,14 +138,18 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="anima", description="Train and steer physically simulated characters.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+def _add_holds_argument(p: argparse.ArgumentParser) -> None:
+    """``--set LABEL=VALUE``, repeatable: a real-time target held for the whole run."""
+    p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
 
+
+def _add_labels_command(sub) -> None:
     p = sub.add_parser("labels", help="list the info labels")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_labels)
 
+
+def _add_check_command(sub) -> None:
     p = sub.add_parser("check", help="validate a spec and show what it defines")
     p.add_argument("spec")
     p.add_argument("--json", action="store_true")
@@ -154,6 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default: the spec's physics.backend)")
     p.set_defaults(func=cmd_check)
 
+
+def _add_bench_command(sub) -> None:
     p = sub.add_parser("bench", help="measure physics and environment throughput")
     p.add_argument("--json", action="store_true")
     p.add_argument("--nsim", type=_positive_int, nargs="+", default=[256, 1024])
@@ -163,6 +169,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-train", action="store_true", help="skip the training throughput")
     p.set_defaults(func=cmd_bench)
 
+
+def _add_train_command(sub) -> None:
     p = sub.add_parser("train", help="train a spec with PPO into a run directory")
     p.add_argument("spec")
     p.add_argument("--run-dir", required=True)
@@ -174,11 +182,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="physics backend (default: the spec's physics.backend)")
     p.set_defaults(func=_delegate("train"))
 
+
+def _add_eval_command(sub) -> None:
     p = sub.add_parser("eval", help="evaluate a trained run (deterministic policy)")
     p.add_argument("run_dir")
     p.add_argument("--episodes", type=_positive_int, default=16)
     p.add_argument("--seconds", type=_positive_float, default=10.0)
-    p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
+    _add_holds_argument(p)
     p.add_argument("--sweep", default=None, metavar="LABEL",
                    help="hold each simulation at its own target, evenly over LABEL's trained "
                         "range (a scalar, or one coordinate as Label.x); reports tracking per value")
@@ -188,33 +198,54 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_delegate("evaluate"))
 
+
+def _add_play_command(sub) -> None:
     p = sub.add_parser("play", help="run a trained policy in real time")
     p.add_argument("run_dir")
     p.add_argument("--headless", action="store_true")
     p.add_argument("--seconds", type=_positive_float, default=10.0)
-    p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
+    _add_holds_argument(p)
     p.set_defaults(func=_delegate("play"))
 
+
+def _add_export_command(sub) -> None:
     p = sub.add_parser("export", help="export a trained policy")
     p.add_argument("run_dir")
     p.add_argument("--onnx", required=True, metavar="FILE")
     p.set_defaults(func=_delegate("export"))
 
+
+def _add_render_command(sub) -> None:
     p = sub.add_parser("render", help="render a trained policy to a video")
     p.add_argument("run_dir")
     p.add_argument("--out", required=True, metavar="FILE.mp4|FILE.png",
                    help="an mp4 video, or a .png strip of --frames frames")
     p.add_argument("--seconds", type=_positive_float, default=10.0)
     p.add_argument("--frames", type=_positive_int, default=6, help="frames in a .png strip")
-    p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
+    _add_holds_argument(p)
     p.set_defaults(func=_delegate("render"))
 
+
+def _add_studio_command(sub) -> None:
     p = sub.add_parser("studio", help="serve the web studio (the API and the page)")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8765)
     p.add_argument("--workspace", default="studio-workspace",
                    help="folder of specs/, poses/ and runs/ (default ./studio-workspace)")
     p.set_defaults(func=_delegate("studio"))
+
+
+# the subcommands, in the order ``anima --help`` lists them
+_COMMANDS = (_add_labels_command, _add_check_command, _add_bench_command, _add_train_command,
+             _add_eval_command, _add_play_command, _add_export_command, _add_render_command,
+             _add_studio_command)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="anima", description="Train and steer physically simulated characters.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add_command in _COMMANDS:
+        add_command(sub)
     return parser
 
 

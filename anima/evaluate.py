@@ -1,4 +1,4 @@
-"""``anima eval``: a trained policy's metrics (DESIGN §6), and helpers that
+"""``anima eval``: a trained policy's metrics (docs/using.md), and helpers that
 ``play`` and ``render`` share: ``--set`` holds and a run's environment.
 
 The policy acts deterministically (``clip(mean, -1, 1)``) in ``--episodes``
@@ -109,7 +109,7 @@ def make_env(pol, nsim: int, holds: Mapping[str, float] | None = None, seed: int
 def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
              holds: Mapping[str, float] | None = None, settle_s: float = SETTLE_S,
              seed: int = SEED, progress=None, sweep: str | None = None) -> dict:
-    """DESIGN §6's eval metrics of ``pol`` (a :class:`anima.policy.Policy`), plus details.
+    """The eval metrics of ``pol`` (a :class:`anima.policy.Policy`), plus details.
 
     ``episodes`` simulations run in parallel for ``seconds`` each; the result has
     the contract keys and "simulations", "seconds", "settle_s", "seed", "held",
@@ -123,7 +123,8 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
     per value its tracking MAE (of the swept item), falls and episodes, and the
     worst and mean MAE over the values.
     """
-    from anima import metrics, rollout
+    from anima import metrics
+    from anima.episodes import run as run_episodes
 
     holds = dict(holds or {})
     values = None
@@ -133,9 +134,9 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
     env = make_env(pol, episodes, holds, seed, record=metrics.gait_labels(pol.spec))
     spec, dt = pol.spec, env.ctrl_dt
     try:
-        out = rollout.run(env, pol.act, seconds, settle_s=settle_s, progress=progress,
-                          episode_metrics=lambda tr, settle: metrics.episode_metrics(
-                              tr, spec, dt, settle))
+        out = run_episodes(env, pol.act, seconds, settle_s=settle_s, progress=progress,
+                           episode_metrics=lambda tr, settle: metrics.episode_metrics(
+                               tr, spec, dt, settle))
     finally:
         env.close()
     per = out.pop("per_simulation")
@@ -160,32 +161,53 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
 
 
 def format_table(result: dict) -> str:
-    lines = [
+    """The human-readable form of an :func:`evaluate` result (``anima eval`` without --json)."""
+    lines = _summary_lines(result)
+    if result.get("gait"):
+        lines += _gait_lines(result["gait"])
+    lines += _scene_lines(result)
+    lines += _tracking_lines(result)
+    lines += _reward_lines(result["rewards"])
+    if "sweep" in result:
+        lines += _sweep_lines(result["sweep"], result["settle_s"])
+    return "\n".join(lines)
+
+
+def _summary_lines(result: dict) -> list[str]:
+    return [
         f"policy step {result['step']:,}: {result['simulations']} simulations x "
         f"{result['seconds']:g} s (seed {result['seed']})",
         f"  episodes finished     {result['episodes']}",
         f"  mean episode length   {result['mean_episode_seconds']:.2f} s",
         f"  fall rate             {result['fall_rate']:.1%}",
     ]
-    gait = result.get("gait")
-    if gait:
-        corr = gait["contact_correlation"]
-        lead = gait["lead_consistency"]
-        lines.append(
-            "  foot contact L/R corr " + ("n/a" if corr is None else f"{corr:+.2f}")
-            + f" ({gait['gait_episodes']} episodes), lead consistency "
-            + ("n/a" if lead is None else f"{lead:.2f} ({gait['leading_foot'] or 'none'} leads, "
-                                          f"{gait['touchdown_pairs']} pairs)")
-            + f", flight {gait['flight_fraction']:.1%}")
-        if gait.get("phase_offset") is not None:
-            lines.append(f"  touchdown phase       {gait['phase_offset']:.2f} of a stride apart "
-                         f"(0.5 alternating, 0 together; {gait['phase_strides']} strides)")
-        if gait.get("footfalls", {}).get("left"):
-            ff = gait["footfalls"]
-            lines.append(f"  footfalls             # on the ground, . in the air, one mark per "
-                         f"{ff['step_s']:g} s ({len(ff['left']) * ff['step_s']:g} s after settling)")
-            lines.append(f"    L {ff['left']}")
-            lines.append(f"    R {ff['right']}")
+
+
+def _gait_lines(gait: dict) -> list[str]:
+    """Contact correlation, lead, flight, phase offset and the footfall diagram."""
+    corr = gait["contact_correlation"]
+    lead = gait["lead_consistency"]
+    lines = [
+        "  foot contact L/R corr " + ("n/a" if corr is None else f"{corr:+.2f}")
+        + f" ({gait['gait_episodes']} episodes), lead consistency "
+        + ("n/a" if lead is None else f"{lead:.2f} ({gait['leading_foot'] or 'none'} leads, "
+                                      f"{gait['touchdown_pairs']} pairs)")
+        + f", flight {gait['flight_fraction']:.1%}"]
+    if gait["phase_offset"] is not None:
+        lines.append(f"  touchdown phase       {gait['phase_offset']:.2f} of a stride apart "
+                     f"(0.5 alternating, 0 together; {gait['phase_strides']} strides)")
+    ff = gait["footfalls"]
+    if ff["left"]:  # empty when every episode ended within the settling time
+        lines.append(f"  footfalls             # on the ground, . in the air, one mark per "
+                     f"{ff['step_s']:g} s ({len(ff['left']) * ff['step_s']:g} s after settling)")
+        lines.append(f"    L {ff['left']}")
+        lines.append(f"    R {ff['right']}")
+    return lines
+
+
+def _scene_lines(result: dict) -> list[str]:
+    """Means after settling, the scene's own counts, diverged resets and held targets."""
+    lines = []
     if result.get("means"):
         lines.append("  means after settling  " + ", ".join(
             f"{k} {v:.3f}" for k, v in result["means"].items() if v is not None))
@@ -197,31 +219,43 @@ def format_table(result: dict) -> str:
         d = result["doors"]
         lines.append(f"  openings passed       mean {d['openings_passed_mean']:.1f}, "
                      f"best {d['openings_passed_max']}")
-    if result.get("diverged_resets"):
+    if result["diverged_resets"]:
         lines.append(f"  diverged resets       {result['diverged_resets']}")
     if result["held"]:
         held = ", ".join(f"{k}={v}" if isinstance(v, str) else f"{k}={v:g}"
                          for k, v in result["held"].items())
         lines.append(f"  held targets          {held}")
-    if result["tracking"]:
-        lines.append(f"tracking (mean absolute error after {result['settle_s']:g} s):")
-        width = max(len(k) for k in result["tracking"])
-        for label, row in result["tracking"].items():
-            mae = (f"{row['mae']:.4f}" if result["tracking_samples"] else
-                   f"n/a (every episode ended within {result['settle_s']:g} s)")
-            lines.append(f"  {label:<{width}}  {mae}")
-    if result["rewards"]:
-        width = max(len(k) for k in result["rewards"])
-        lines.append(f"rewards:  {'term':<{width}}  {'mean':>8}  satisfied")
-        for name, row in result["rewards"].items():
-            lines.append(f"          {name:<{width}}  {row['mean']:8.4f}  {row['satisfied']:8.1%}")
-    if "sweep" in result:
-        sw = result["sweep"]
-        lines.append(f"sweep of {sw['label']} (MAE after {result['settle_s']:g} s, falls):")
-        for v, m, f in zip(sw["values"], sw["mae"], sw["falls"]):
-            lines.append(f"  {v:8.3f}  {m:.4f}  {f}")
-        lines.append(f"  worst {sw['worst_mae']:.4f}, mean {sw['mean_mae']:.4f}")
-    return "\n".join(lines)
+    return lines
+
+
+def _tracking_lines(result: dict) -> list[str]:
+    if not result["tracking"]:
+        return []
+    lines = [f"tracking (mean absolute error after {result['settle_s']:g} s):"]
+    width = max(len(k) for k in result["tracking"])
+    for label, row in result["tracking"].items():
+        mae = (f"{row['mae']:.4f}" if result["tracking_samples"] else
+               f"n/a (every episode ended within {result['settle_s']:g} s)")
+        lines.append(f"  {label:<{width}}  {mae}")
+    return lines
+
+
+def _reward_lines(rewards: dict) -> list[str]:
+    if not rewards:
+        return []
+    width = max(len(k) for k in rewards)
+    lines = [f"rewards:  {'term':<{width}}  {'mean':>8}  satisfied"]
+    for name, row in rewards.items():
+        lines.append(f"          {name:<{width}}  {row['mean']:8.4f}  {row['satisfied']:8.1%}")
+    return lines
+
+
+def _sweep_lines(sweep: dict, settle_s: float) -> list[str]:
+    lines = [f"sweep of {sweep['label']} (MAE after {settle_s:g} s, falls):"]
+    for v, m, f in zip(sweep["values"], sweep["mae"], sweep["falls"]):
+        lines.append(f"  {v:8.3f}  {m:.4f}  {f}")
+    lines.append(f"  worst {sweep['worst_mae']:.4f}, mean {sweep['mean_mae']:.4f}")
+    return lines
 
 
 def cli(args) -> int:
@@ -229,11 +263,10 @@ def cli(args) -> int:
 
     pol = policy_lib.load(args.run_dir)
     holds = parse_holds(pol.spec, args.set)
-    sweep = getattr(args, "sweep", None)
-    if sweep is not None:
-        sweep_values(pol.spec, sweep, 1)  # a bad label is a usage error before any work
-    result = evaluate(pol, episodes=args.episodes, seconds=args.seconds, holds=holds, sweep=sweep,
-                      seed=args.seed)
+    if args.sweep is not None:
+        sweep_values(pol.spec, args.sweep, 1)  # a bad label is a usage error before any work
+    result = evaluate(pol, episodes=args.episodes, seconds=args.seconds, holds=holds,
+                      sweep=args.sweep, seed=args.seed)
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -49,62 +49,95 @@ def _dof_ranges(spec) -> tuple[np.ndarray, np.ndarray]:
     return lay.dof_range[:, 0].astype(np.float32), lay.dof_range[:, 1].astype(np.float32)
 
 
+class _Graph:
+    """The nodes and initializers of an ONNX graph being built; every value is named
+    by the node or constant that makes it."""
+
+    def __init__(self):
+        self.initializers, self.nodes = [], []
+
+    def const(self, name: str, value) -> str:
+        from onnx import numpy_helper
+
+        self.initializers.append(numpy_helper.from_array(np.asarray(value), name))
+        return name
+
+    def node(self, op: str, inputs: list[str], output: str, **attrs) -> str:
+        from onnx import helper
+
+        self.nodes.append(helper.make_node(op, inputs, [output], name=output, **attrs))
+        return output
+
+
+def _normalized_obs(g: _Graph, normalizer) -> str:
+    """obs -> clip((obs - mean) / sqrt(var + eps), -OBS_CLIP, OBS_CLIP)."""
+    from anima.ppo.networks import NORM_EPS, OBS_CLIP
+
+    mean = np.asarray(normalizer.mean, np.float32)
+    std = np.sqrt(np.asarray(normalizer.var, np.float32) + np.float32(NORM_EPS))
+    x = g.node("Sub", ["obs", g.const("norm_mean", mean)], "obs_centered")
+    x = g.node("Div", [x, g.const("norm_std", std.astype(np.float32))], "obs_scaled")
+    return g.node("Clip", [x, g.const("obs_clip_lo", np.float32(-OBS_CLIP)),
+                           g.const("obs_clip_hi", np.float32(OBS_CLIP))], "obs_normalized")
+
+
+def _mlp(g: _Graph, x: str, layers: list[tuple[np.ndarray, np.ndarray]]) -> str:
+    """The policy MLP: x @ W + b per layer, swish (x * sigmoid(x)) between layers."""
+    for i, (w, b) in enumerate(layers):
+        x = g.node("MatMul", [x, g.const(f"dense{i}_kernel", w)], f"dense{i}_matmul")
+        x = g.node("Add", [x, g.const(f"dense{i}_bias", b)], f"dense{i}")
+        if i < len(layers) - 1:
+            s = g.node("Sigmoid", [x], f"dense{i}_sigmoid")
+            x = g.node("Mul", [x, s], f"dense{i}_swish")
+    return x
+
+
+def _full_actions(g: _Graph, x: str, acts) -> str:
+    """The policy's reduced action clipped to [-1, 1], expanded by the symmetry layout:
+    full = reduced[:, index] * sign (the output "actions")."""
+    x = g.node("Clip", [x, g.const("act_lo", np.float32(-1.0)), g.const("act_hi", np.float32(1.0))],
+               "policy_action")
+    x = g.node("Gather", [x, g.const("expand_index", acts.index.astype(np.int64))], "expanded",
+               axis=1)
+    return g.node("Mul", [x, g.const("expand_sign", acts.sign.astype(np.float32))], "actions")
+
+
+def _pd_commands(g: _Graph, full: str, lo: np.ndarray, hi: np.ndarray, n_dof: int,
+                 n_full: int) -> None:
+    """The outputs "targets" (lo + (a + 1) / 2 * (hi - lo) of the DoF slots, radians) and
+    "strengths" ((a + 1) / 2 of the strength slots)."""
+    half = g.const("half", np.float32(0.5))
+    plus1 = g.node("Add", [full, g.const("one", np.float32(1.0))], "actions_plus1")
+    unit = g.node("Mul", [plus1, half], "unit")
+    u_dof = g.node("Gather", [unit, g.const("dof_slots", np.arange(n_dof, dtype=np.int64))],
+                   "unit_dof", axis=1)
+    scaled = g.node("Mul", [u_dof, g.const("dof_span", (hi - lo).astype(np.float32))], "dof_scaled")
+    g.node("Add", [scaled, g.const("dof_lo", lo)], "targets")
+    g.node("Gather", [unit, g.const("strength_slots", np.arange(n_dof, n_full, dtype=np.int64))],
+           "strengths", axis=1)
+
+
 def build_model(pol, doc: str = ""):
     """The ONNX ModelProto of ``pol`` (a :class:`anima.policy.Policy`)."""
     import onnx
-    from onnx import TensorProto, helper, numpy_helper
+    from onnx import TensorProto, helper
 
-    from anima.ppo.networks import NORM_EPS, OBS_CLIP
-
-    acts = pol.actions
     n_dof = pol.spec.character_desc.n_dof
-    n_full = acts.full_dim
+    n_full = pol.actions.full_dim
     lo, hi = _dof_ranges(pol.spec)
-    mean = np.asarray(pol.normalizer.mean, np.float32)
-    std = np.sqrt(np.asarray(pol.normalizer.var, np.float32) + np.float32(NORM_EPS))
-    inits, nodes = [], []
-
-    def const(name, value):
-        inits.append(numpy_helper.from_array(np.asarray(value), name))
-        return name
-
-    def node(op, inputs, output, **attrs):
-        nodes.append(helper.make_node(op, inputs, [output], name=output, **attrs))
-        return output
-
-    x = node("Sub", ["obs", const("norm_mean", mean)], "obs_centered")
-    x = node("Div", [x, const("norm_std", std.astype(np.float32))], "obs_scaled")
-    x = node("Clip", [x, const("obs_clip_lo", np.float32(-OBS_CLIP)),
-                      const("obs_clip_hi", np.float32(OBS_CLIP))], "obs_normalized")
-    layers = _dense_layers(pol.params)
-    for i, (w, b) in enumerate(layers):
-        x = node("MatMul", [x, const(f"dense{i}_kernel", w)], f"dense{i}_matmul")
-        x = node("Add", [x, const(f"dense{i}_bias", b)], f"dense{i}")
-        if i < len(layers) - 1:
-            s = node("Sigmoid", [x], f"dense{i}_sigmoid")
-            x = node("Mul", [x, s], f"dense{i}_swish")
-    x = node("Clip", [x, const("act_lo", np.float32(-1.0)), const("act_hi", np.float32(1.0))],
-             "policy_action")
-    x = node("Gather", [x, const("expand_index", acts.index.astype(np.int64))], "expanded", axis=1)
-    full = node("Mul", [x, const("expand_sign", acts.sign.astype(np.float32))], "actions")
-    half = const("half", np.float32(0.5))
-    unit = node("Mul", [node("Add", [full, const("one", np.float32(1.0))], "actions_plus1"), half],
-                "unit")
-    u_dof = node("Gather", [unit, const("dof_slots", np.arange(n_dof, dtype=np.int64))],
-                 "unit_dof", axis=1)
-    scaled = node("Mul", [u_dof, const("dof_span", (hi - lo).astype(np.float32))], "dof_scaled")
-    node("Add", [scaled, const("dof_lo", lo)], "targets")
-    node("Gather", [unit, const("strength_slots", np.arange(n_dof, n_full, dtype=np.int64))],
-         "strengths", axis=1)
+    g = _Graph()
+    x = _mlp(g, _normalized_obs(g, pol.normalizer), _dense_layers(pol.params))
+    full = _full_actions(g, x, pol.actions)
+    _pd_commands(g, full, lo, hi, n_dof, n_full)
 
     f32 = TensorProto.FLOAT
     graph = helper.make_graph(
-        nodes, "anima_policy",
+        g.nodes, "anima_policy",
         inputs=[helper.make_tensor_value_info("obs", f32, ["N", pol.obs_dim])],
         outputs=[helper.make_tensor_value_info("targets", f32, ["N", n_dof]),
                  helper.make_tensor_value_info("strengths", f32, ["N", n_full - n_dof]),
                  helper.make_tensor_value_info("actions", f32, ["N", n_full])],
-        initializer=inits)
+        initializer=g.initializers)
     model = helper.make_model(graph, producer_name="anima", doc_string=doc,
                               opset_imports=[helper.make_opsetid("", OPSET)])
     model.ir_version = IR_VERSION

@@ -1,4 +1,4 @@
-"""Target generation for real-time items (seed §4.4; DESIGN §2).
+"""Target generation for real-time items (seed §4.4).
 
 Targets live in *channels*: a real-time scalar is one channel, a real-time
 position three (x, y, z). Each channel has a range [lo, hi] and a mode:

@@ -35,7 +35,7 @@ def physics_steps_per_s(nsim: int, seconds: float = 2.0, *, substeps: int = 4, n
 
 
 _ARMS = {"left_upper_arm", "left_forearm", "left_hand", "right_upper_arm", "right_forearm", "right_hand"}
-# lock sets of the seed's experiments (DESIGN §7)
+# lock sets of the seed's chapter 5 experiments (their presets: docs/results.md)
 LOCK_PRESETS = {
     "squat": {"head": ["rotation"], "chest": ["rotation"], "left_foot": ["translation"],
               "right_foot": ["translation"]},

@@ -14,6 +14,7 @@ termination: {max_seconds: 0.5}
 
 
 @pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value")
+@pytest.mark.slow
 def test_single_env_passes_gymnasiums_checker():
     env = SingleEnv(spec_lib.loads(SPEC))
     check_env(env, skip_render_check=True)
@@ -21,6 +22,7 @@ def test_single_env_passes_gymnasiums_checker():
     assert env.observation_space.contains(obs)
 
 
+@pytest.mark.slow
 def test_vector_env_steps_and_autoresets_in_the_same_step():
     env = VectorEnv(spec_lib.loads(SPEC), num_envs=4, seed=0)
     assert isinstance(env, gym.vector.VectorEnv)

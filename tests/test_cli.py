@@ -47,6 +47,7 @@ def test_check_json_follows_the_contract(capsys):
             "realtime_positions", "symmetry", "locks", "warnings"} <= set(out)
 
 
+@pytest.mark.slow
 def test_check_prints_a_summary_and_warnings(tmp_path):
     spec = tmp_path / "conflict.yaml"
     spec.write_text("realtime_info: [{label: CoMVelX, min: 0, max: 3}]\n"
@@ -65,6 +66,7 @@ def test_check_prints_a_summary_and_warnings(tmp_path):
     ("rewardz: []\n", "rewardz: unknown key (did you mean 'rewards'?)"),
     ("rewards: []\n", "rewards: nothing to learn: add a reward or a real-time item"),
 ])
+@pytest.mark.slow
 def test_a_bad_spec_is_one_line_and_exit_2(tmp_path, text, message):
     spec = tmp_path / "bad.yaml"
     spec.write_text(text)
@@ -74,6 +76,7 @@ def test_a_bad_spec_is_one_line_and_exit_2(tmp_path, text, message):
     assert res.stderr == f"error: {spec}: {message}\n"
 
 
+@pytest.mark.slow
 def test_usage_mistakes_are_one_line_and_exit_2():
     for args in (["frobnicate"], ["check"], ["bench", "--nsim", "0"], ["check", "nope.yaml"]):
         res = run(*args)

@@ -20,6 +20,7 @@ def load(text: str):
 
 
 @pytest.mark.parametrize("path", PRESETS, ids=[p.stem for p in PRESETS])
+@pytest.mark.slow
 def test_every_preset_builds_resets_and_steps(path):
     spec = spec_lib.load(path)
     env = Env(spec, nsim=4, seed=1)
@@ -119,6 +120,7 @@ def test_observations_do_not_depend_on_where_the_character_stands():
     np.testing.assert_allclose(np.asarray(moved)[0, heading], [0.0, 1.0], atol=1e-6)
 
 
+@pytest.mark.slow
 def test_a_limp_character_falls_terminates_and_restarts():
     spec = load("""
 rewards: [{label: HeadHeight, objective: maximize, tol_min: 0, tol_max: 2, priority: 1}]
@@ -139,6 +141,7 @@ rewards: [{label: HeadHeight, objective: maximize, tol_min: 0, tol_max: 2, prior
     assert obs[0, height] > 0.8 > inf["final_obs"][0, height]
 
 
+@pytest.mark.slow
 def test_truncation_at_max_seconds():
     spec = load("""
 rewards: [{label: HeadHeight, objective: maximize, tol_min: 0, tol_max: 2, priority: 1}]
@@ -172,6 +175,7 @@ rewards: [{label: HeadHeight, objective: maximize, tol_min: 0, tol_max: 2, prior
     assert np.isfinite(obs).all() and reward[1] > 0
 
 
+@pytest.mark.slow
 def test_random_during_episode_starts_from_the_current_value():
     spec = load("""
 realtime_positions:

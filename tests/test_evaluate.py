@@ -1,4 +1,4 @@
-"""``anima eval`` and ``anima play``: DESIGN §6's eval contract, --set holds, one-line errors."""
+"""``anima eval`` and ``anima play``: the eval contract (docs/using.md), --set holds, one-line errors."""
 
 import json
 import time
@@ -28,6 +28,7 @@ def one_line_error(capsys, argv, *needles):
     return err
 
 
+@pytest.mark.slow
 def test_eval_json_follows_the_contract(run_dir, capsys):
     assert main(["eval", str(run_dir), "--episodes", "3", "--seconds", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -43,6 +44,7 @@ def test_eval_json_follows_the_contract(run_dir, capsys):
     assert out["simulations"] == 3 and out["steps"] == 3 * 80
 
 
+@pytest.mark.slow
 def test_eval_seed_changes_the_draws_and_repeats(run_dir, capsys):
     def run(*extra):
         assert main(["eval", str(run_dir), "--episodes", "3", "--seconds", "2", "--json",
@@ -84,6 +86,7 @@ def test_an_episode_that_outlasts_the_evaluation_counts_as_one_without_a_fall():
     assert list(out["per_simulation"]["falls"]) == [2, 0, 0]
 
 
+@pytest.mark.slow
 def test_eval_is_deterministic_and_prints_a_table(run_dir, capsys):
     pol = policy_lib.load(run_dir)
     a = evaluate.evaluate(pol, episodes=2, seconds=1.5)
@@ -94,6 +97,7 @@ def test_eval_is_deterministic_and_prints_a_table(run_dir, capsys):
     assert "fall rate" in table and "LeftHand" in table and "CoMVelXError" in table
 
 
+@pytest.mark.slow
 def test_set_holds_the_target_and_tracking_is_measured_against_it(run_dir):
     pol = policy_lib.load(run_dir)
     holds = evaluate.parse_holds(pol.spec, [("CoMVelX", 40.0), ("LeftHand.z", 9.0)],
@@ -139,6 +143,7 @@ def test_not_a_run_directory_is_a_one_line_error(tmp_path, capsys):
         one_line_error(capsys, [cmd[0], str(tmp_path), *cmd[1:]], "not a run directory")
 
 
+@pytest.mark.slow
 def test_play_headless_runs_in_real_time_and_reports_each_second(run_dir, capsys):
     start = time.perf_counter()
     assert main(["play", str(run_dir), "--headless", "--seconds", "2",

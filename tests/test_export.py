@@ -52,6 +52,7 @@ def test_onnx_matches_jax_on_random_observations(exported):
     assert (got["strengths"] >= 0).all() and (got["strengths"] <= 1).all()
 
 
+@pytest.mark.slow
 def test_onnx_matches_jax_on_environment_observations(exported):
     pol, session, _ = exported
     env = env_lib.Env(pol.spec, nsim=8, seed=1)

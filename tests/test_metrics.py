@@ -67,6 +67,7 @@ def test_an_alternating_run_reads_minus_d_over_1_minus_d_the_bar_needs_a_third_o
         assert metrics.contact_correlation(left, right) == pytest.approx(-duty / (1 - duty), abs=1e-9)
 
 
+@pytest.mark.slow
 def test_footfalls_draw_the_longest_episodes_first_settled_seconds(run_dir):
     flat = spec_lib.loads("rewards: [{label: CoMVelX, objective: maximize, tol_min: 0, "
                           "tol_max: 2, priority: 0.4}]\n")
@@ -124,6 +125,7 @@ def test_openings_passed_counts_walls_crossed_inside_their_extent():
     assert metrics.openings_passed(around, (3.0, 7.0), 0.2, (-3, 3)) == 0
 
 
+@pytest.mark.slow
 def test_env_records_registry_labels_each_step():
     spec = spec_lib.load("presets/velocity-run.yaml")
     env = Env(spec, nsim=3, seed=0, record=("LeftFootContact", "Pelvis"))
@@ -138,6 +140,7 @@ def test_env_records_registry_labels_each_step():
         Env(spec, nsim=1, record=("NoSuchLabel",))
 
 
+@pytest.mark.slow
 def test_per_simulation_holds_give_each_simulation_its_target():
     spec = spec_lib.load("presets/velocity-run.yaml")
     env = Env(spec, nsim=4, seed=0)
@@ -154,6 +157,7 @@ def run_dir(tmp_path_factory):
     return make_run(tmp_path_factory.mktemp("run"))
 
 
+@pytest.mark.slow
 def test_eval_sweep_spreads_the_targets_and_reports_each(run_dir, capsys):
     assert main(["eval", str(run_dir), "--episodes", "3", "--seconds", "1.5",
                  "--sweep", "CoMVelX", "--json"]) == 0
@@ -241,6 +245,7 @@ def test_results_compare_shares_runs_between_workers_and_caches_evals(tmp_path, 
     assert results.spec_path("reference-run-first").parent.name == "variants"
 
 
+@pytest.mark.slow
 def test_results_script_plots_a_runs_curves(tmp_path):
     results = _results_module()
     runs = tmp_path / "runs"
@@ -277,6 +282,7 @@ def test_episode_metrics_read_the_stairs_and_doors_scenes():
                                                  "openings_passed_max": 2}
 
 
+@pytest.mark.slow
 def test_squat_reach_bounds_the_deep_squat():
     """benchmarks/squat_reach.py on the first squat preset (chest locked): a pose it
     returns keeps the locks (ankles pinned, chest pitch held) and stays above the

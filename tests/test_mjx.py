@@ -24,8 +24,10 @@ from anima.physics import mjx as mjx_lib
 ROOT = Path(__file__).parent.parent
 CACHE = ROOT / ".pytest_cache" / "jax-mjx"
 
-pytestmark = pytest.mark.skipif(mjx_lib.import_error() is not None,
-                                reason=str(mjx_lib.import_error()))
+pytestmark = [
+    pytest.mark.slow,  # MJX compiles for minutes on a CPU
+    pytest.mark.skipif(mjx_lib.import_error() is not None, reason=str(mjx_lib.import_error())),
+]
 
 # Standing on PD alone, with one lock of each kind MuJoCo builds: the pelvis's
 # translation (connect), the chest's rotation (a weld to a phantom) and, under

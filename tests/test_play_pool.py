@@ -14,6 +14,7 @@ def pol(tmp_path):
     return play.policy_for(make_run(tmp_path / "run"))
 
 
+@pytest.mark.slow
 def test_a_closed_session_gives_its_env_to_the_next(pol):
     first = play.PlaySession(pol)
     fresh = [first.advance() for _ in range(5)]

@@ -31,6 +31,7 @@ def decode(path):
     return meta, [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in reader]
 
 
+@pytest.mark.slow
 def test_render_writes_an_mp4_of_real_frames(run_dir, tmp_path, capsys):
     out = tmp_path / "walk.mp4"
     assert main(["render", str(run_dir), "--out", str(out), "--seconds", "1",
@@ -45,6 +46,7 @@ def test_render_writes_an_mp4_of_real_frames(run_dir, tmp_path, capsys):
     assert np.abs(frames[0].astype(int) - frames[-1]).mean() > 1  # it moves
 
 
+@pytest.mark.slow
 def test_render_writes_a_png_frame_strip(run_dir, tmp_path, capsys):
     out = tmp_path / "strip.png"
     assert main(["render", str(run_dir), "--out", str(out), "--seconds", "1", "--frames", "4"]) == 0
@@ -64,6 +66,7 @@ def test_render_writes_a_png_frame_strip(run_dir, tmp_path, capsys):
     assert np.abs(left.astype(int) - right).mean() > 1  # frames from different times
 
 
+@pytest.mark.slow
 def test_targets_are_drawn_as_markers(run_dir):
     pol = policy_lib.load(run_dir)
     env = make_env(pol, 1)

@@ -92,6 +92,7 @@ def _deterministic(row):
 
 # -- it learns ---------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_reaching_hands_learn_to_halve_the_tracking_error(tmp_path):
     spec = _spec(REACH)
     out = train.train(spec, tmp_path / "run", steps=150_000, progress=lambda line: None)
@@ -108,6 +109,7 @@ def test_reaching_hands_learn_to_halve_the_tracking_error(tmp_path):
     assert rows[-1]["Tracking/LeftHand"] < rows[0]["Tracking/LeftHand"]
 
 
+@pytest.mark.slow
 def test_run_directory_holds_the_snapshot_checkpoints_events_and_metrics(tmp_path):
     spec = _spec(TINY)
     run = tmp_path / "run"
@@ -138,6 +140,7 @@ def test_run_directory_holds_the_snapshot_checkpoints_events_and_metrics(tmp_pat
 
 # -- it resumes exactly --------------------------------------------------------------
 
+@pytest.mark.slow
 def test_interrupted_and_resumed_run_equals_an_uninterrupted_one(tmp_path):
     spec = _spec(TINY)
     quiet = dict(report_steps=64, checkpoint_steps=10_000, progress=lambda line: None)
@@ -155,6 +158,7 @@ def test_interrupted_and_resumed_run_equals_an_uninterrupted_one(tmp_path):
     assert [_deterministic(r) for r in rows_cut] == [_deterministic(r) for r in rows_whole]
 
 
+@pytest.mark.slow
 def test_resume_skips_a_corrupt_checkpoint_naming_it(tmp_path, capsys):
     spec = _spec(TINY)
     run = tmp_path / "run"
@@ -168,6 +172,7 @@ def test_resume_skips_a_corrupt_checkpoint_naming_it(tmp_path, capsys):
     assert [r["step"] for r in _rows(run)] == [64, 128, 192]
 
 
+@pytest.mark.slow
 def test_resume_keeps_the_settings_the_run_was_trained_with(tmp_path, monkeypatch):
     from anima.ppo import learner
 
@@ -179,6 +184,7 @@ def test_resume_keeps_the_settings_the_run_was_trained_with(tmp_path, monkeypatc
     assert out["step"] == 128 and out["config"].gae_lambda == 0.95
 
 
+@pytest.mark.slow
 def test_a_run_extended_to_more_steps_keeps_its_step_size(tmp_path):
     # 8 characters x 8 steps = 64 steps per iteration, one report row each
     quiet = dict(report_steps=64, checkpoint_steps=64, progress=lambda line: None)
@@ -209,6 +215,7 @@ def test_resumed_step_size_is_continuous_when_a_run_is_extended():
     assert schedule.resumed_lr_scale(fixed, 1.0, 5000, 5000) == 1.0  # decay recomputed instead
 
 
+@pytest.mark.slow
 def test_sigint_checkpoints_and_exits_cleanly_then_resume_continues(tmp_path):
     spec_file = _write_spec(tmp_path, TINY)
     run = tmp_path / "run"
@@ -259,6 +266,7 @@ def test_non_empty_run_dir_without_resume_is_a_usage_error(tmp_path, capsys):
     assert "--resume" in err and str(run) in err
 
 
+@pytest.mark.slow
 def test_resume_with_a_different_spec_is_a_usage_error(tmp_path, capsys):
     spec_file = _write_spec(tmp_path, TINY)
     run = tmp_path / "run"
@@ -279,6 +287,7 @@ def test_resume_without_a_run_is_a_usage_error(tmp_path, capsys):
     assert "nothing to resume" in err
 
 
+@pytest.mark.slow
 def test_init_mean_pose_starts_the_policy_at_the_initial_pose():
     from anima.ppo import networks
     from anima.ppo.learner import Learner, resolve

@@ -67,15 +67,6 @@ class Character:
     def n_dof(self) -> int:
         return len(self.dofs)
 
-    @property
-    def n_joint(self) -> int:
-        return len(self.joints)
-
-    @property
-    def full_action_dim(self) -> int:
-        """Target angles for every DoF, then one strength per joint."""
-        return self.n_dof + self.n_joint
-
     def joint(self, name: str) -> Joint:
         for j in self.joints:
             if j.name == name:
@@ -85,8 +76,6 @@ class Character:
 
 def get(name: str) -> Character:
     """The bundled character called ``name``."""
-    if name not in CHARACTERS:
-        raise KeyError(name)
     return CHARACTERS[name]
 
 

@@ -1,7 +1,7 @@
 """Compile a character into a scene: the MuJoCo model and its index layout.
 
 :func:`build` loads the character's MJCF with ``mujoco.MjSpec``, adds the scene
-(:mod:`anima.scenes`), adds the locks (seed §4.7.1, DESIGN §3), compiles, and
+(:mod:`anima.scenes`), adds the locks (seed §4.7.1), compiles, and
 computes the initial state: the initial pose applied, the character lifted so
 its lowest point touches the ground, the lock phantoms placed.
 
@@ -175,82 +175,133 @@ def build(character: Character, *, scene: str = "flat", scene_options: Mapping |
     features = scenes.add_scene(spec, scene, scene_options)
     spec.option.timestep = float(sim_dt)
 
-    # --- first compile: the character in the scene, no locks, to place it
+    # first compile: the character in the scene, no locks, to place it
     m0 = spec.compile()
     body_ids = np.array([_id(m0, mujoco.mjtObj.mjOBJ_BODY, b) for b in character.bodies])
-    root_jnt = _root_joint(m0, body_ids[0], character)
+    d0 = _placed(m0, character, body_ids, pose, root_xy, features)
+    plan = _plan_locks(m0, character, body_ids, lock_map)
+    eq_names = _add_locks(spec, m0, d0, character, body_ids, plan, lock_map, sim_dt)
+    phantom_pos = [(body, d0.xpos[body_ids[character.bodies.index(body)]].copy())
+                   for body, how in plan if how == "phantom"]
+
+    m, qpos0 = _compile_with_initial_state(spec, d0.qpos, m0.nv, phantom_pos)
+    _anchor_connects_at_initial_state(m, d0, character, body_ids, plan)
+    _check_locks_hold(m, qpos0)
+    equality_ids = {key: tuple(_id(m, mujoco.mjtObj.mjOBJ_EQUALITY, n) for n in names)
+                    for key, names in eq_names.items()}
+    phantom_ids = {body: _id(m, mujoco.mjtObj.mjOBJ_BODY, PHANTOM_PREFIX + body)
+                   for body, _ in phantom_pos}
+    layout = _layout(m, character, body_ids, qpos0, lock_map, features, sim_dt, scene,
+                     phantom_ids, equality_ids)
+    return m, layout
+
+
+def _placed(m0: mujoco.MjModel, character: Character, body_ids, pose: Mapping[str, float],
+            root_xy: np.ndarray, features: Mapping) -> mujoco.MjData:
+    """The initial state in ``m0`` (kinematics computed): ``pose`` applied (clipped to
+    each DoF's range), the root over ``root_xy``, lowered or lifted so that the
+    character's lowest point touches the ground."""
+    root_adr = m0.jnt_qposadr[_root_joint(m0, body_ids[0], character)]
     qpos = m0.qpos0.copy()
     for dof in character.dofs:
         j = _id(m0, mujoco.mjtObj.mjOBJ_JOINT, dof.name)
         lo, hi = np.radians(dof.range_deg)
         qpos[m0.jnt_qposadr[j]] = np.clip(np.radians(pose.get(dof.name, 0.0)), lo, hi)
-    ra = m0.jnt_qposadr[root_jnt]
-    qpos[ra:ra + 2] = root_xy
+    qpos[root_adr:root_adr + 2] = root_xy
     d0 = mujoco.MjData(m0)
     d0.qpos[:] = qpos
     mujoco.mj_kinematics(m0, d0)
     pts = geom_low_points(m0, d0, character_geoms(m0, body_ids))
-    clearance = pts[:, 2] - scenes.ground_height(features, pts[:, 0], pts[:, 1])
-    qpos[ra + 2] -= clearance.min()
-    d0.qpos[:] = qpos
+    clearance = pts[:, 2] - scenes.ground_height(features, pts[:, 0])
+    d0.qpos[root_adr + 2] -= clearance.min()
     mujoco.mj_kinematics(m0, d0)
-    # --- locks
-    plan = _plan_locks(m0, character, body_ids, lock_map)
+    return d0
+
+
+def _add_locks(spec: mujoco.MjSpec, m0: mujoco.MjModel, d0: mujoco.MjData, character: Character,
+               body_ids, plan, lock_map, sim_dt: float) -> dict[tuple[str, str], list[str]]:
+    """Add the equalities (and phantoms) of ``plan`` to ``spec``, holding each locked
+    body where ``d0`` has it; returns (body, kind) -> the names of its equalities."""
     solref = [2.0 * float(sim_dt), LOCK_DAMPRATIO]
-    phantom_pos = []
     eq_names: dict[tuple[str, str], list[str]] = {(b, k): [] for b, ks in lock_map.items() for k in ks}
     for body, how in plan:
         bid = body_ids[character.bodies.index(body)]
-        pos, quat = d0.xpos[bid].copy(), d0.xquat[bid].copy()
-        if how == "weld_world":
-            # rotation + translation: one weld to the world; anchor 0 on the body,
-            # relpose = its initial pose
-            name = f"lock_both_{body}"
-            _add_lock(spec, name, mujoco.mjtEq.mjEQ_WELD, "world", body, relpos=pos, relquat=quat,
-                      solref=solref)
-            eq_names[(body, "rotation")].append(name)
-            eq_names[(body, "translation")].append(name)
-        elif how == "connect":
-            # anchor on body1 (its origin), then the same point in world coordinates
-            name = f"lock_translation_{body}"
-            _add_lock(spec, name, mujoco.mjtEq.mjEQ_CONNECT, body, "world", relpos=pos,
-                      solref=solref)
-            eq_names[(body, "translation")].append(name)
-        elif how == "phantom":
-            # rotation only: weld to a phantom that can translate, not rotate
-            ph = spec.worldbody.add_body(name=PHANTOM_PREFIX + body)
-            ph.mass = PHANTOM_MASS
-            ph.inertia = [1e-6, 1e-6, 1e-6]
-            ph.explicitinertial = True
-            ph.gravcomp = 1.0
-            for axis, vec in zip("xyz", np.eye(3)):
-                ph.add_joint(name=f"{PHANTOM_PREFIX}{body}_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE,
-                             axis=vec.tolist())
-            phantom_pos.append((body, pos))
-            name = f"lock_rotation_{body}"
-            _add_lock(spec, name, mujoco.mjtEq.mjEQ_WELD, PHANTOM_PREFIX + body, body,
-                      relquat=quat, solref=solref)
-            eq_names[(body, "rotation")].append(name)
-        elif how == "freeze":
-            # the parent's rotation is locked: locking this body's rotation is freezing
-            # its joints at their initial angles
-            for j in range(m0.body_jntadr[bid], m0.body_jntadr[bid] + m0.body_jntnum[bid]):
-                jname = mujoco.mj_id2name(m0, mujoco.mjtObj.mjOBJ_JOINT, j)
-                name = f"lock_joint_{jname}"
-                eq = spec.add_equality(name=name)
-                eq.type = mujoco.mjtEq.mjEQ_JOINT
-                eq.objtype = mujoco.mjtObj.mjOBJ_JOINT
-                eq.name1 = jname
-                data = np.zeros(mujoco.mjNEQDATA)
-                data[0] = qpos[m0.jnt_qposadr[j]]  # q = c0
-                eq.data = data
-                eq.solref, eq.solimp = solref, LOCK_SOLIMP
-                eq_names[(body, "rotation")].append(name)
-        # "implied": already held by the parent's locks, nothing to add
+        for kind, name in _LOCK_BUILDERS[how](spec, m0, d0, body, bid, solref):
+            eq_names[(body, kind)].append(name)
+    return eq_names
 
+
+def _weld_to_world(spec, m0, d0, body, bid, solref) -> list[tuple[str, str]]:
+    """Rotation + translation: one weld to the world; anchor 0 on the body, relpose =
+    its initial pose."""
+    name = f"lock_both_{body}"
+    _add_lock(spec, name, mujoco.mjtEq.mjEQ_WELD, "world", body, relpos=d0.xpos[bid].copy(),
+              relquat=d0.xquat[bid].copy(), solref=solref)
+    return [("rotation", name), ("translation", name)]
+
+
+def _connect_to_world(spec, m0, d0, body, bid, solref) -> list[tuple[str, str]]:
+    """Translation: the anchor on the body (its origin), then the same point in world
+    coordinates."""
+    name = f"lock_translation_{body}"
+    _add_lock(spec, name, mujoco.mjtEq.mjEQ_CONNECT, body, "world", relpos=d0.xpos[bid].copy(),
+              solref=solref)
+    return [("translation", name)]
+
+
+def _weld_to_phantom(spec, m0, d0, body, bid, solref) -> list[tuple[str, str]]:
+    """Rotation only: a weld to a phantom body that can translate, not rotate."""
+    ph = spec.worldbody.add_body(name=PHANTOM_PREFIX + body)
+    ph.mass = PHANTOM_MASS
+    ph.inertia = [1e-6, 1e-6, 1e-6]
+    ph.explicitinertial = True
+    ph.gravcomp = 1.0
+    for axis, vec in zip("xyz", np.eye(3)):
+        ph.add_joint(name=f"{PHANTOM_PREFIX}{body}_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE,
+                     axis=vec.tolist())
+    name = f"lock_rotation_{body}"
+    _add_lock(spec, name, mujoco.mjtEq.mjEQ_WELD, PHANTOM_PREFIX + body, body,
+              relquat=d0.xquat[bid].copy(), solref=solref)
+    return [("rotation", name)]
+
+
+def _freeze_joints(spec, m0, d0, body, bid, solref) -> list[tuple[str, str]]:
+    """Rotation under a rotation-locked parent: the body's joints frozen at their
+    initial angles (a joint equality q = c0 each)."""
+    names = []
+    for j in range(m0.body_jntadr[bid], m0.body_jntadr[bid] + m0.body_jntnum[bid]):
+        jname = mujoco.mj_id2name(m0, mujoco.mjtObj.mjOBJ_JOINT, j)
+        name = f"lock_joint_{jname}"
+        eq = spec.add_equality(name=name)
+        eq.type = mujoco.mjtEq.mjEQ_JOINT
+        eq.objtype = mujoco.mjtObj.mjOBJ_JOINT
+        eq.name1 = jname
+        data = np.zeros(mujoco.mjNEQDATA)
+        data[0] = d0.qpos[m0.jnt_qposadr[j]]
+        eq.data = data
+        eq.solref, eq.solimp = solref, LOCK_SOLIMP
+        names.append(("rotation", name))
+    return names
+
+
+def _implied(spec, m0, d0, body, bid, solref) -> list[tuple[str, str]]:
+    """Already held by the parent's locks: nothing to add."""
+    return []
+
+
+# how a lock is built (see _plan_locks) -> the function that adds its equalities to the
+# spec: (spec, m0, d0, body, body id, solref) -> [(lock kind, equality name)]
+_LOCK_BUILDERS = {"weld_world": _weld_to_world, "connect": _connect_to_world,
+                  "phantom": _weld_to_phantom, "freeze": _freeze_joints, "implied": _implied}
+
+
+def _compile_with_initial_state(spec: mujoco.MjSpec, qpos: np.ndarray, nv: int,
+                                phantom_pos) -> tuple[mujoco.MjModel, np.ndarray]:
+    """Add the keyframe ``init`` (``qpos``, then each phantom's slides at its body's
+    initial position) and compile; returns the model and the keyframe's qpos."""
     # phantom slide joints come after every character joint (world children added last)
     qpos0 = np.concatenate([qpos] + [pos for _, pos in phantom_pos])
-    spec.add_key(name="init", qpos=qpos0.tolist(), qvel=[0.0] * (m0.nv + 3 * len(phantom_pos)))
+    spec.add_key(name="init", qpos=qpos0.tolist(), qvel=[0.0] * (nv + 3 * len(phantom_pos)))
     m = spec.compile()
     if m.nq != qpos0.size:
         raise AssertionError("unexpected qpos layout after adding the lock phantoms")
@@ -258,27 +309,27 @@ def build(character: Character, *, scene: str = "flat", scene_options: Mapping |
         for axis, p in zip("xyz", pos):
             j = _id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{PHANTOM_PREFIX}{body}_{axis}")
             assert qpos0[m.jnt_qposadr[j]] == p, "phantom qpos address moved"
-    equality_ids = {key: tuple(_id(m, mujoco.mjtObj.mjOBJ_EQUALITY, n) for n in names)
-                    for key, names in eq_names.items()}
-    phantom_ids = {body: _id(m, mujoco.mjtObj.mjOBJ_BODY, PHANTOM_PREFIX + body)
-                   for body, _ in phantom_pos}
-    # the compiler computes a connect's second anchor from the reference configuration
-    # (model.qpos0), not from the initial state: set it to the initial world point
+    return m, qpos0
+
+
+def _anchor_connects_at_initial_state(m: mujoco.MjModel, d0: mujoco.MjData, character: Character,
+                                      body_ids, plan) -> None:
+    """The compiler computes a connect's second anchor from the reference configuration
+    (model.qpos0), not from the initial state: set it to the initial world point."""
     for body, how in plan:
         if how == "connect":
             e = _id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"lock_translation_{body}")
             m.eq_data[e, 3:6] = d0.xpos[body_ids[character.bodies.index(body)]]
+
+
+def _check_locks_hold(m: mujoco.MjModel, qpos0: np.ndarray) -> None:
+    """Every lock is satisfied in the initial state."""
     d = mujoco.MjData(m)
     d.qpos[:] = qpos0
     mujoco.mj_forward(m, d)
-    # every lock is satisfied in the initial state
     eq_rows = d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
     if eq_rows.any() and np.abs(d.efc_pos[eq_rows]).max() > 1e-9:
         raise AssertionError(f"lock constraints are violated in the initial state: {d.efc_pos[eq_rows]}")
-
-    layout = _layout(m, character, body_ids, qpos0, lock_map, features, sim_dt, scene,
-                     phantom_ids, equality_ids)
-    return m, layout
 
 
 def _origin_follows_parent(m: mujoco.MjModel, bid: int) -> bool:

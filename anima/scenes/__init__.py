@@ -136,10 +136,9 @@ def scene_features(name: str, options: Mapping[str, Any] | None = None) -> dict[
     return f
 
 
-def ground_height(features: Mapping[str, Any], x, y=None) -> np.ndarray:
-    """Height of the walkable ground (floor or step top) at x (array-like);
-    y is accepted for future scenes and ignored by the bundled ones (the stairs
-    are treated as infinitely wide, the floor is under them)."""
+def ground_height(features: Mapping[str, Any], x) -> np.ndarray:
+    """Height of the walkable ground (floor or step top) at x (array-like); it does
+    not depend on y: the stairs are treated as infinitely wide, the floor is under them."""
     x = np.asarray(x, dtype=float)
     if features["name"] != "stairs":
         return np.zeros_like(x)
