@@ -163,7 +163,7 @@ def train_throughput(spec, preset: str, envs: int | None = None, iterations: int
 
 def run(nsims=(256, 1024), seconds: float = 3.0, spec_path: str | None = None,
         presets=("walker", "fast")) -> dict:
-    """DESIGN §6's ``bench --json`` object; the largest nsim gives the top-level figures,
+    """The ``bench --json`` object (docs/benchmarks.md); the largest nsim gives the top-level figures,
     ``train_steps_per_s`` the end-to-end training decisions/s of each preset's network."""
     from anima import spec as spec_lib
 

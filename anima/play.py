@@ -3,8 +3,8 @@
 One simulation under the deterministic policy at real-time pace (each control
 step waits for the wall clock: ``ctrl_dt`` per step), printing each real-time
 item's target and current value once a simulated second. The interactive view
-comes with the studio; until then ``play`` without ``--headless`` is a usage
-error that says so.
+is the studio's Play tab (``anima studio``); ``play`` without ``--headless`` is a
+usage error that says so.
 """
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ def cli(args) -> int:
     from anima.evaluate import parse_holds
 
     if not args.headless:
-        raise UsageError("play: the interactive view comes with the studio (`anima studio`); "
+        raise UsageError("play: the interactive view is the studio's Play tab (`anima studio`); "
                          "use --headless to print targets and values in the terminal")
     pol = policy_lib.load(args.run_dir)
     holds = parse_holds(pol.spec, args.set)

@@ -1,4 +1,4 @@
-"""A trained policy, loaded from a run directory (DESIGN §6).
+"""A trained policy, loaded from a run directory (docs/training.md describes one).
 
 A run directory holds ``spec.yaml`` (the snapshot trained on) and
 ``checkpoints/``. The checkpoint keys a policy needs (the learner writes more)::

@@ -8,7 +8,7 @@ Three figures per number of characters, each after its compilation:
   strength, diverged simulations reset, 16 control steps per jitted scan;
 - ``env``: decisions/s of the whole device environment step under random
   actions (physics + info, targets, rewards, terminations, resets,
-  observations: :meth:`anima.ppo.device.DeviceRollout.step`), one scan of 16;
+  observations: :meth:`anima.train.device.DeviceEnv.step`), one scan of 16;
 - ``train``: decisions/s end to end of one training iteration (the rollout
   scan, then the PPO update) with the spec's learner settings at that many
   characters, the first (compiling) iteration left out.
@@ -24,6 +24,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -37,8 +38,8 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 from anima import spec as spec_lib  # noqa: E402
-from anima.env import Env  # noqa: E402
-from anima.ppo.device import DeviceRollout  # noqa: E402
+from anima import env as env_lib  # noqa: E402
+from anima.train import device  # noqa: E402
 from anima.ppo.learner import Learner, resolve  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,8 +59,8 @@ def _rate(fn, units: float, seconds: float) -> float:
             return n * units / elapsed
 
 
-def physics_rate(dev: DeviceRollout, seconds: float) -> float:
-    phys, lay, b = dev.physics, dev.env.layout, dev.nsim
+def physics_rate(dev: device.DeviceEnv, seconds: float) -> float:
+    phys, lay, b = dev.physics, dev.tables.layout, dev.nsim
     lo, hi = jnp.asarray(lay.dof_range[:, 0]), jnp.asarray(lay.dof_range[:, 1])
     full = jnp.ones((b, len(lay.torque_limit)))
     qpos0 = jnp.broadcast_to(jnp.asarray(lay.qpos0, jnp.float32), (b, lay.nq))
@@ -73,7 +74,7 @@ def physics_rate(dev: DeviceRollout, seconds: float) -> float:
             return phys.reset(data, diverged, qpos0, qvel0), None
         return jax.lax.scan(body, data, jax.random.split(key, SCAN))[0]
 
-    state = {"data": dev.init(0).data, "key": jax.random.PRNGKey(0)}
+    state = {"data": jax.jit(dev.init)(0).data, "key": jax.random.PRNGKey(0)}
 
     def call():
         state["key"], k = jax.random.split(state["key"])
@@ -83,17 +84,17 @@ def physics_rate(dev: DeviceRollout, seconds: float) -> float:
     return _rate(call, b * SCAN * phys.substeps, seconds)
 
 
-def env_rate(dev: DeviceRollout, action_dim: int, seconds: float) -> float:
+def env_rate(dev: device.DeviceEnv, action_dim: int, seconds: float) -> float:
     b = dev.nsim
 
     @jax.jit
     def run(carry, key):
         def body(carry, k):
             action = jax.random.uniform(k, (b, action_dim), minval=-1.0, maxval=1.0)
-            return dev._step(carry, action)[0], None
+            return dev.step(carry, action)[0], None
         return jax.lax.scan(body, carry, jax.random.split(key, SCAN))[0]
 
-    state = {"carry": dev.init(0), "key": jax.random.PRNGKey(1)}
+    state = {"carry": jax.jit(dev.init)(0), "key": jax.random.PRNGKey(1)}
 
     def call():
         state["key"], k = jax.random.split(state["key"])
@@ -103,12 +104,12 @@ def env_rate(dev: DeviceRollout, action_dim: int, seconds: float) -> float:
     return _rate(call, b * SCAN, seconds)
 
 
-def train_rate(dev: DeviceRollout, spec, iterations: int) -> tuple[float, dict]:
+def train_rate(dev: device.DeviceEnv, spec, iterations: int) -> tuple[float, dict]:
     cfg = resolve(spec.training, envs=dev.nsim)
-    learner = Learner(cfg, dev.env.obs_dim, dev.env.action_dim)
+    learner = Learner(cfg, dev.tables.obs_dim, dev.tables.action_dim)
     state = learner.init(cfg.seed)
-    collect = dev.collector(learner, cfg.unroll)
-    carry = dev.init(cfg.seed)
+    collect = jax.jit(functools.partial(device.collect, dev, learner, cfg.unroll))
+    carry = jax.jit(dev.init)(cfg.seed)
     times = []
     for _ in range(iterations + 1):
         t0 = time.perf_counter()
@@ -142,15 +143,15 @@ def main(argv=None) -> int:
     if args.training:
         spec = spec.model_copy(update={"training": spec.training.model_copy(
             update={"preset": args.training})})
-    host = Env(spec, 1)
+    tables = env_lib.tables(spec)
     out = {"device": str(jax.devices()[0]), "platform": jax.devices()[0].platform,
            "spec": Path(args.spec).name, "sizes": []}
     for n in args.nsim:
         t0 = time.perf_counter()
-        dev = DeviceRollout(host, n)
+        dev = device.DeviceEnv(tables, n)
         row = {"nsim": n}
         row["physics_steps_per_s"] = physics_rate(dev, args.seconds)
-        row["env_steps_per_s"] = env_rate(dev, host.action_dim, args.seconds)
+        row["env_steps_per_s"] = env_rate(dev, tables.action_dim, args.seconds)
         row["train_steps_per_s"], row["train_config"] = train_rate(dev, spec, args.iterations)
         if args.cpu_baseline:
             row["cpu"] = cpu_rates(spec, n, args.seconds)

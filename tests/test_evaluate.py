@@ -62,6 +62,7 @@ class _ScriptedEnv:
     (its episodes outlast the evaluation), the third reaches its time limit at step 10."""
 
     nsim, ctrl_dt, term_names, item_labels, diverged_resets = 3, 0.1, ("Alive",), (), 0
+    record_names = ()
 
     def reset(self):
         self.k = 0
@@ -76,9 +77,9 @@ class _ScriptedEnv:
 
 
 def test_an_episode_that_outlasts_the_evaluation_counts_as_one_without_a_fall():
-    from anima import rollout
+    from anima import episodes
 
-    out = rollout.run(_ScriptedEnv(), lambda obs: obs, seconds=1.0, settle_s=0.0)
+    out = episodes.run(_ScriptedEnv(), lambda obs: obs, seconds=1.0, settle_s=0.0)
     # falls at steps 4 and 8 (the episode begun at step 9 is cut off: left out), one
     # episode of the whole second without a fall, one truncated at its limit
     assert out["episodes"] == 4 and out["fall_rate"] == pytest.approx(0.5)

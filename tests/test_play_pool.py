@@ -71,3 +71,14 @@ def test_the_pool_is_bounded(monkeypatch):
     kept = {id(e) for _, es in play._ENV_POOL.values() for e in es}
     assert kept == {id(envs[1][1]), id(envs[2][0]), id(envs[2][1])}
     assert play._take_env(pols[2]) is envs[2][1]
+
+
+@pytest.mark.slow
+def test_a_push_shoves_the_character_in_its_direction(pol):
+    still, pushed = play.PlaySession(pol), play.PlaySession(pol)
+    pushed.submit(play.parse_message('{"type": "push", "force": [0, 900, 0]}'))
+    for _ in range(10):
+        calm, shoved = still.advance(), pushed.advance()
+    assert shoved["bodies"]["pelvis"][1] - calm["bodies"]["pelvis"][1] > 0.05
+    still.close()
+    pushed.close()

@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import copy
 import logging
-from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -297,7 +296,7 @@ class MjxBackend:
 
     nthread = 1  # for reports that print the CPU backend's thread count
 
-    def __init__(self, model: mujoco.MjModel, layout: Layout, nsim: int, substeps: int, **_: Any):
+    def __init__(self, model: mujoco.MjModel, layout: Layout, nsim: int, substeps: int):
         if nsim < 1:
             raise ValueError(f"nsim must be >= 1 (got {nsim})")
         self.model = model

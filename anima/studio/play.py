@@ -10,11 +10,11 @@ blocking (physics, the policy) and are called off the event loop
 before its next control step, so the environment is only touched from one
 thread at a time.
 
-Push: ``{"type": "push", "force": [fx, fy, fz]}`` in newtons is applied as an
-impulse ``force * PUSH_S`` to the whole character: the root freejoint's linear
-velocity changes by ``impulse / total_mass`` (the joints' relative velocities
-are unchanged, so every body gets the same velocity change), in one control
-step. It acts like a shove of ``force`` held for PUSH_S seconds.
+Push: ``{"type": "push", "force": [fx, fy, fz]}`` in newtons is a shove: the
+force acts on the root body (at its centre of mass, world frame) for PUSH_S
+seconds of simulated time (whole control steps, at least one), through the
+physics backend's external forces, so it pushes the same way on every backend.
+A reset, or the end of the episode, ends it.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
 MAX_MESSAGE = 64 * 1024  # bytes of one incoming message
-PUSH_S = 0.1             # the push's duration: impulse = force * PUSH_S
+PUSH_S = 0.1             # s, how long a push acts: its impulse is force * PUSH_S
 MAX_FORCE = 5000.0       # N, per component
 MAX_VALUE = 1e6          # |target| accepted by "set"
 
@@ -237,9 +237,10 @@ class PlaySession:
         self._lock = threading.Lock()   # the command queue
         self._busy = threading.Lock()   # the environment (a step, or closing)
         self._last_info = None
-        self._qvel = self.env.backend.batch.bind("qvel")
+        self._push_steps = 0  # control steps the current push still acts
         self.obs = self.env.reset(seed=0)
         self._ids = np.asarray(self.env.layout.body_ids)
+        self._root = int(self._ids[self.env.static.root])  # the model id of the root body
         self._names = list(self.spec.character_desc.bodies)
 
     # -- commands (from the event loop) ---------------------------------------
@@ -307,11 +308,23 @@ class PlaySession:
             self.obs = self.env.reset()
             self.t = 0.0
             self._last_info = None
+            self._push_steps = 0
         elif isinstance(msg, PushMsg):
-            lay = self.env.layout
-            dv = np.asarray(msg.force) * PUSH_S / lay.total_mass
-            a = lay.root_qvel_adr
-            self._qvel[0, a:a + 3] += dv
+            self._push(msg.force)
+
+    def _push(self, force) -> None:
+        """Start a push: ``force`` on the root body for PUSH_S seconds."""
+        self.env.backend.apply_force([0], self._root, force)
+        self._push_steps = max(1, round(PUSH_S / self.dt))
+
+    def _push_stepped(self, episode_ended: bool) -> None:
+        """After a control step: end the push once it has acted long enough (a new
+        episode starts without one: the reset cleared it)."""
+        if self._push_steps == 0:
+            return
+        self._push_steps = 0 if episode_ended else self._push_steps - 1
+        if self._push_steps == 0 and not episode_ended:
+            self.env.backend.apply_force([0], self._root, np.zeros(3))
 
     def advance(self) -> dict:
         """Apply the queued commands, then one control step unless paused; the frame."""
@@ -332,6 +345,7 @@ class PlaySession:
             self.steps += 1
             self.t += self.dt
             self._last_info = info
+            self._push_stepped(bool(terminated[0] or truncated[0]))
             if terminated[0] or truncated[0]:
                 self.episodes += 1
                 self.falls += int(terminated[0])
