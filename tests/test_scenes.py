@@ -27,7 +27,7 @@ def scene_model(name, options=None):
 
 
 def test_names_and_option_defaults():
-    assert scenes.scene_names() == ("flat", "stairs", "doors")
+    assert tuple(scenes.SCENES) == ("flat", "stairs", "doors")
     assert scenes.SCENES["stairs"]["steps"] == 10 and scenes.SCENES["stairs"]["step_height"] == 0.1
     assert scenes.SCENES["doors"]["walls"] == 3 and scenes.SCENES["doors"]["door_width"] == 1.0
     o = scenes.resolve_options("stairs", {"steps": 4.0, "step_height": 1})

@@ -70,11 +70,6 @@ STEP_RGBA = (0.62, 0.55, 0.45, 1.0)
 WALL_RGBA = (0.70, 0.70, 0.75, 1.0)
 
 
-def scene_names() -> tuple[str, ...]:
-    """Names of the bundled scenes."""
-    return tuple(SCENES)
-
-
 def resolve_options(name: str, options: Mapping[str, Any] | None = None) -> dict[str, float | int]:
     """The scene's options with defaults filled in; ValueError for an unknown
     scene or option, a wrong type or an out-of-range value."""

@@ -51,8 +51,6 @@ from anima.spec.terms import RewardTerm
 from anima.spec.values import GENERATIONS
 from anima.spec.yaml_format import read_yaml
 
-_read_yaml = read_yaml  # the name anima.studio.workspace reads YAML text by
-
 __all__ = [
     "GENERATIONS", "ErrorReward", "Physics", "RealtimeInfo", "RealtimePosition", "Reward",
     "RewardTerm", "Scene", "Spec", "SpecError", "Termination", "Training",
