@@ -1,7 +1,6 @@
 """The studio's server: the API, the workspace sandbox, the play and metrics sockets."""
 
 import json
-import os
 import time
 from pathlib import Path
 

@@ -1,7 +1,6 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 
 from anima.targets import DURING, START, SWEEP, TargetTable, advance, begin, triangle
 
