@@ -250,41 +250,39 @@ def test_interrupted_and_resumed_mjx_run_equals_an_uninterrupted_one(tmp_path):
 
 # -- the seam: external forces and the checkpointable state, on both backends -------
 
-FREE = {"character": "walker", "initial_pose": "stand", "physics": {"reset_noise_deg": 0.0},
-        "rewards": [{"label": "HeadHeightRelFeet", "objective": "maximize", "tol_min": 0.0,
-                     "tol_max": 2.0, "priority": 0.5}],
-        "termination": {"head_below": None, "ground_contact": False, "max_seconds": 10.0}}
-
-
-def _pelvis(env) -> np.ndarray:
-    return np.asarray(env.backend.raw().xpos)[:, env.layout.body_ids[0]]
+def _body_pos(env, body: int) -> np.ndarray:
+    return np.asarray(env.backend.raw().xpos)[:, body].copy()
 
 
 @pytest.mark.parametrize("backend", ["cpu", "mjx"])
 def test_an_external_force_pushes_one_character_until_released_or_reset(backend):
-    """A sideways force on character 0's pelvis for 3 control steps moves it sideways
-    (character 1, unpushed, stays); the backend's state round-trips exactly; a reset
-    clears the force."""
-    env = Env(spec_lib.from_dict(FREE), 2, backend=backend)
-    env.reset()
-    hold = np.tile(hold_pose_action(env.static), (2, 1))
-    root = env.layout.body_ids[env.static.root]
-    start = _pelvis(env).copy()
-    env.backend.apply_force([0], root, [0.0, 600.0, 0.0])
+    """A sideways force on character 0's left hand (its arm is free in STAND) for 3
+    control steps moves the hand sideways, not character 1's; the backend's state
+    round-trips exactly; a reset clears the force. STAND with 4 characters, as the
+    parity test above: MJX compiles nothing new."""
+    env = Env(spec_lib.from_dict(STAND), 4, backend=backend)
+    hand = env.layout.body_ids[env.spec.character_desc.bodies.index("left_hand")]
+    hold = np.tile(hold_pose_action(env.static), (4, 1))
+    env.reset(seed=5)
+    start = _body_pos(env, hand)
+    env.backend.apply_force([0], hand, [0.0, 200.0, 0.0])
     for _ in range(3):
         env.step(hold)
-    env.backend.apply_force([0], root, np.zeros(3))
+    env.backend.apply_force([0], hand, np.zeros(3))
     saved = env.get_state()
     for _ in range(3):
         env.step(hold)
-    moved = _pelvis(env) - start
-    assert moved[0, 1] > 0.05 and abs(moved[1, 1]) < 0.01
-    after = _pelvis(env).copy()
+    moved = _body_pos(env, hand) - start
+    assert moved[0, 1] > 0.05 and np.abs(moved[1:, 1]).max() < 0.02
+    after = _body_pos(env, hand)
     env.set_state(saved)
     for _ in range(3):
         env.step(hold)
-    np.testing.assert_allclose(_pelvis(env), after, atol=1e-6)  # exact continuation
-    env.backend.apply_force([0], root, [0.0, 600.0, 0.0])
-    env.reset()
+    np.testing.assert_allclose(_body_pos(env, hand), after, atol=1e-6)  # exact continuation
+    env.reset(seed=5)
     env.step(hold)
-    np.testing.assert_allclose(_pelvis(env)[0], _pelvis(env)[1], atol=1e-6)  # force cleared
+    unpushed = _body_pos(env, hand)
+    env.backend.apply_force([0], hand, [0.0, 200.0, 0.0])
+    env.reset(seed=5)
+    env.step(hold)
+    np.testing.assert_allclose(_body_pos(env, hand), unpushed, atol=1e-6)  # the reset cleared it
