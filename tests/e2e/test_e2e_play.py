@@ -1,7 +1,7 @@
 """The Play view in a real Chromium against a real `anima studio`: a trained run steered
 with a slider (the simulation's target changes, the hand moves toward it), a click on the
 ground moving a horizontal target, the 3D view drawn (not blank), frames at >= 30/s,
-two tabs on one run, errors and a closed socket shown.
+two windows on one run, errors and a closed socket shown.
 
 The page exposes its state as ``window.__anima_play`` (lastFrame, hello, fps, frames,
 targets, errors, state, screenOf, groundAt, follow, view), so nothing here reads pixels
@@ -182,8 +182,11 @@ def test_click_on_the_ground_moves_the_horizontal_target(page, path_run):
     assert not page_errors(page), page_errors(page)
 
 
-def test_two_tabs_on_one_run_both_stream_independently(page, path_run, studio):
-    other = page.context.new_page()
+def test_two_windows_on_one_run_both_stream_independently(page, path_run, studio):
+    # a window of its own: a second tab in the same window would be a hidden tab, which
+    # the browser deprioritises, and it would measure the browser rather than the studio
+    window = page.context.browser.new_context(viewport={"width": 1280, "height": 900})
+    other = window.new_page()
     other.goto(studio.url + "/")
     other.wait_for_selector("[data-testid=tab-spec]")
     open_run(page, path_run)
@@ -197,7 +200,7 @@ def test_two_tabs_on_one_run_both_stream_independently(page, path_run, studio):
     page.wait_for_function("window.__anima_play.lastFrame.held.length === 2")
     time.sleep(0.2)
     assert other.evaluate("window.__anima_play.lastFrame.held") == []
-    other.close()
+    window.close()
 
 
 def test_controls_errors_and_a_closed_socket_are_shown(page, path_run):
