@@ -8,9 +8,14 @@ spec's ``plugins:`` adds labels with the same decorator, without touching Anima:
 
     from anima.labels import label
 
-    @label(unit="m", description="Height of the left hand above the right")
+    @label(unit="m", description="Height of the left hand above the right",
+           roles=("left_hand", "right_hand"))
     def HandHeightDiff(f):
-        return f.xpos[:, f.body["left_hand"], 2] - f.xpos[:, f.body["right_hand"], 2]
+        return f.pos("left_hand")[:, 2] - f.pos("right_hand")[:, 2]
+
+A label reads bodies by *role* (``f.pos("left_hand")``), never by a character's
+body names, and states the roles it needs: a spec naming it on a character
+without them is refused in one line (:mod:`anima.characters` lists the roles).
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ class Label:
     unit: str
     description: str
     fn: Callable = dataclasses.field(repr=False, compare=False)
+    roles: tuple[str, ...] = ()  # the character roles it reads
 
 
 REGISTRY: dict[str, Label] = {}
@@ -42,15 +48,17 @@ class PluginError(ValueError):
 
 
 def label(name: str | None = None, *, kind: Kind = "scalar", unit: str = "",
-          description: str | None = None) -> Callable:
-    """Register the decorated function as the info label ``name`` (default: its name)."""
+          description: str | None = None, roles: Sequence[str] = ()) -> Callable:
+    """Register the decorated function as the info label ``name`` (default: its name),
+    reading the character roles ``roles``."""
     if kind not in ("scalar", "position"):
         raise ValueError(f"label kind must be 'scalar' or 'position' (got {kind!r})")
 
     def register(fn: Callable) -> Callable:
         key = name or fn.__name__
         doc = description if description is not None else (fn.__doc__ or "").strip()
-        REGISTRY[key] = Label(key, kind, unit, doc.splitlines()[0] if doc else "", fn)
+        REGISTRY[key] = Label(key, kind, unit, doc.splitlines()[0] if doc else "", fn,
+                              tuple(roles))
         return fn
 
     return register
@@ -111,12 +119,12 @@ class Frame:
     names: tuple[str, ...] = ()  # static: body names along the NB axis
     roles: tuple[tuple[str, str], ...] = ()  # static: (role, body name) pairs
 
-    def b(self, name: str) -> int:
-        """Index along the NB axis of the body with role or name ``name``."""
-        return self.names.index(dict(self.roles).get(name, name))
+    def b(self, role: str) -> int:
+        """Index along the NB axis of the body with role ``role``."""
+        return self.names.index(dict(self.roles)[role])
 
-    def pos(self, name: str) -> "jax.Array":
-        return self.xpos[:, self.b(name)]
+    def pos(self, role: str) -> "jax.Array":
+        return self.xpos[:, self.b(role)]
 
 
 def _register_frame() -> None:
@@ -173,37 +181,38 @@ def CoMHeight(f):
     return f.com[:, 2]
 
 
-@label(unit="m", description="Height of the head")
+@label(unit="m", description="Height of the head", roles=("head",))
 def HeadHeight(f):
     return f.pos("head")[:, 2]
 
 
-@label(unit="m", description="Height of the head above the mean height of the feet")
+@label(unit="m", description="Height of the head above the mean height of the feet",
+       roles=("head", "left_foot", "right_foot"))
 def HeadHeightRelFeet(f):
     return f.pos("head")[:, 2] - _feet_mid(f)[:, 2]
 
 
-@label(unit="m", description="Height of the pelvis")
+@label(unit="m", description="Height of the pelvis", roles=("pelvis",))
 def PelvisHeight(f):
     return f.pos("pelvis")[:, 2]
 
 
-@label(unit="m", description="Height of the left hand")
+@label(unit="m", description="Height of the left hand", roles=("left_hand",))
 def LeftHandHeight(f):
     return f.pos("left_hand")[:, 2]
 
 
-@label(unit="m", description="Height of the right hand")
+@label(unit="m", description="Height of the right hand", roles=("right_hand",))
 def RightHandHeight(f):
     return f.pos("right_hand")[:, 2]
 
 
-@label(unit="m/s", description="Speed of the left hand")
+@label(unit="m/s", description="Speed of the left hand", roles=("left_hand",))
 def LeftHandSpeed(f):
     return jnp.linalg.norm(f.linvel[:, f.b("left_hand")], axis=-1)
 
 
-@label(unit="m/s", description="Speed of the right hand")
+@label(unit="m/s", description="Speed of the right hand", roles=("right_hand",))
 def RightHandSpeed(f):
     return jnp.linalg.norm(f.linvel[:, f.b("right_hand")], axis=-1)
 
@@ -213,18 +222,21 @@ def AngVelSumMag(f):
     return jnp.linalg.norm(f.angvel, axis=-1).sum(-1)
 
 
-@label(unit="rad/s", description="Sum of the angular speeds of both upper arms and forearms")
+@label(unit="rad/s", description="Sum of the angular speeds of both upper arms and forearms",
+       roles=("left_upper_arm", "left_forearm", "right_upper_arm", "right_forearm"))
 def ArmAngVelSumMag(f):
     idx = [f.b(n) for n in ("left_upper_arm", "left_forearm", "right_upper_arm", "right_forearm")]
     return jnp.linalg.norm(f.angvel[:, jnp.array(idx)], axis=-1).sum(-1)
 
 
-@label(unit="m", description="Horizontal distance from the centre of mass to the feet's midpoint")
+@label(unit="m", description="Horizontal distance from the centre of mass to the feet's midpoint",
+       roles=("left_foot", "right_foot"))
 def CoMHorDistToFeet(f):
     return jnp.linalg.norm((f.com - _feet_mid(f))[:, :2], axis=-1)
 
 
-@label(unit="", description="Cosine of the chest's tilt from vertical (1 upright, 0 lying)")
+@label(unit="", description="Cosine of the chest's tilt from vertical (1 upright, 0 lying)",
+       roles=("chest",))
 def TorsoUpright(f):
     return _up_axis(f.xquat[:, f.b("chest")])[:, 2]
 
@@ -239,18 +251,21 @@ def ActionRate(f):
     return jnp.sqrt(jnp.mean(jnp.square(f.action - f.prev_action), axis=-1))
 
 
-@label(unit="", description="1 while the left foot touches the ground, else 0")
+@label(unit="", description="1 while the left foot touches the ground, else 0",
+       roles=("left_foot",))
 def LeftFootContact(f):
     return f.contact[:, f.b("left_foot")]
 
 
-@label(unit="", description="1 while the right foot touches the ground, else 0")
+@label(unit="", description="1 while the right foot touches the ground, else 0",
+       roles=("right_foot",))
 def RightFootContact(f):
     return f.contact[:, f.b("right_foot")]
 
 
-def _position(name: str, body: str, description: str) -> None:
-    label(name, kind="position", unit="m", description=description)(lambda f: f.pos(body))
+def _position(name: str, role: str, description: str) -> None:
+    label(name, kind="position", unit="m", description=description,
+          roles=(role,))(lambda f: f.pos(role))
 
 
 @label(kind="position", unit="m", description="Centre of mass")

@@ -19,7 +19,8 @@ if __package__ in (None, ""):  # run as a script from a checkout
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from anima.bench import raw_physics_steps_per_s  # noqa: E402
-from anima.characters import WALKER  # noqa: E402
+from anima import characters  # noqa: E402
+WALKER = characters.get("walker")
 from anima.physics.cpu import CpuBackend  # noqa: E402
 from anima.physics.model import build  # noqa: E402
 

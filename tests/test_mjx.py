@@ -77,7 +77,8 @@ def compilation_cache():
 # -- what MJX lacks is said at check time --------------------------------------------
 
 def test_every_scene_and_lock_kind_is_supported():
-    from anima.characters import WALKER
+    from anima import characters
+    WALKER = characters.get("walker")
     from anima.physics.model import build
 
     locks = {"pelvis": ["translation"], "chest": ["rotation"], "head": ["rotation"],

@@ -4,7 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from anima.characters import WALKER
+from anima import characters
+WALKER = characters.get("walker")
 from anima.physics import Backend, RawState
 from anima.physics.cpu import CpuBackend
 from anima.physics.model import build

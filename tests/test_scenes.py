@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from anima import scenes
-from anima.characters import WALKER
+from anima import characters
+WALKER = characters.get("walker")
 from anima.physics.cpu import CpuBackend
 from anima.physics.model import build
 

@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from anima import spec as S
-from anima.characters import WALKER
+from anima import characters
+WALKER = characters.get("walker")
 
 DATA = Path(__file__).parent / "data"
 
@@ -490,7 +491,7 @@ R0 = "rewards: [{label: CoMVelX, objective: maximize, tol_min: 0, tol_max: 5, pr
      "training.preset: must be one of 'fast', 'walker' (got 'slow')"),
     (RT + "training: {normalize: 1}\n", "training.normalize: must be true or false (got 1)"),
     # character and scene
-    (RT + "character: walkr\n", "character: unknown character 'walkr' (did you mean 'walker'?)"),
+    (RT + "character: walkr\n", "character: unknown character 'walkr' (did you mean 'walker'?); or name a descriptor file (.yaml)"),
     (RT + "character: 3\n", "character: must be a string (got 3)"),
     (RT + "scene: {type: stair}\n", "scene.type: unknown scene type 'stair' (did you mean 'stairs'?)"),
     (RT + "scene: {type: moon}\n", "scene.type: unknown scene type 'moon' (known: flat, stairs, doors)"),

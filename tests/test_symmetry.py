@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from anima.characters import WALKER
+from anima import characters
+WALKER = characters.get("walker")
 from anima.symmetry import full_names, layout
 
 PAIRS = list(WALKER.limb_pairs)

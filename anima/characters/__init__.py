@@ -1,15 +1,24 @@
-"""Character descriptors: everything the engine needs to know about a body plan.
+"""Characters: everything the engine needs to know about a body plan.
 
-A descriptor is data, kept apart from the engine code: the MJCF file, the body
-names, the actuated joints with their degrees of freedom (axis, range, mirror
-sign), the limb pairs that symmetry constraints act on, and which bodies may
-touch the ground. A second character is a second descriptor, not a fork.
+A character is an MJCF file and a *descriptor*, a short YAML file beside it
+(:mod:`anima.characters.descriptor` reads it, docs/characters.md describes
+it): the root body, the actuated hinge joints grouped by body into joints with
+one strength each, the limb pairs that symmetry constraints act on, the roles
+the info labels read (pelvis, head, hands, feet...), the bodies allowed to
+touch the ground and the built-in poses. The engine reads nothing else about a
+body: a new character is a new pair of files, not code.
 
-Conventions: MuJoCo's world, x forward, y left, z up. A DoF's ``mirror`` is its
-sign under the sagittal mirror (y -> -y) in normalized action space: +1 for a
-rotation about the lateral (y) axis (flexion), -1 for one about x or z
-(abduction, twist), given that each right-side DoF uses the same axis as its
-left twin and the mirrored range ``[-hi, -lo]``.
+Bundled characters are named (``character: walker``); any other is a path to
+its descriptor, relative to the spec (``character: robots/dog.yaml``).
+
+Conventions: MuJoCo's world, x forward, y left, z up; the sagittal mirror is
+y -> -y. A DoF's ``mirror`` is the sign its angle takes under that mirror: for
+a right-side DoF's left twin, the right angle that mirrors a left angle q is
+``mirror * q``; for a DoF on the midline, the mirrored pose has ``mirror * q``
+on the DoF itself. A hinge about axis a mirrors to a hinge about -M·a
+(M = diag(1, -1, 1): an axis is a pseudovector), so the sign comes from the
+axes (:func:`mirror_sign`). Normalized actions mirror the same way where the
+right range is ``mirror`` times the left one (the descriptor checks it).
 """
 
 from __future__ import annotations
@@ -18,7 +27,16 @@ import dataclasses
 import functools
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).parent
+BUNDLED = {  # name -> descriptor, relative to HERE
+    "walker": "walker/walker.yaml",
+    "humanoid": "dm_control/humanoid.yaml",
+    "quadruped": "dm_control/quadruped.yaml",
+}
+DESCRIPTOR_SUFFIXES = (".yaml", ".yml")
+MIRROR = np.diag([1.0, -1.0, 1.0])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -26,7 +44,7 @@ class Dof:
     """One actuated degree of freedom: a hinge joint in MJCF named ``name``."""
 
     name: str
-    axis: tuple[float, float, float]
+    axis: tuple[float, float, float]  # in its body's frame, as the MJCF has it
     range_deg: tuple[float, float]
     mirror: int  # +1 or -1, see the module docstring
 
@@ -51,9 +69,9 @@ class Character:
     joints: tuple[Joint, ...]  # actuated joints; their DoFs give the action order
     limb_pairs: dict[str, tuple[str, str]]  # pair name -> (left joint, right joint)
     ground_ok: frozenset[str]  # bodies allowed to touch the ground
-    # named bodies the info labels read (role -> body name)
-    roles: dict[str, str]
+    roles: dict[str, str]  # role the info labels read (see ROLES) -> body name
     poses: dict[str, dict[str, float]]  # built-in named poses, DoF name -> degrees
+    source: Path | None = None  # the descriptor file
 
     @functools.cached_property
     def dofs(self) -> tuple[Dof, ...]:
@@ -74,11 +92,65 @@ class Character:
         raise KeyError(name)
 
 
+# The roles info labels read; a character names the body of each role it has.
+ROLES = {
+    "pelvis": "the hips' body, whose height and position labels read",
+    "chest": "the upper trunk, whose tilt TorsoUpright reads",
+    "head": "the head (or the body carrying it)",
+    "left_hand": "the left hand (or the body carrying it)",
+    "right_hand": "the right hand",
+    "left_foot": "the left foot",
+    "right_foot": "the right foot",
+    "left_upper_arm": "the left upper arm",
+    "left_forearm": "the left forearm",
+    "right_upper_arm": "the right upper arm",
+    "right_forearm": "the right forearm",
+}
+
+
+def mirror_sign(axis_left, axis_right) -> int | None:
+    """+1 or -1: the sign under the sagittal mirror of a right DoF about
+    ``axis_right`` twinned with a left one about ``axis_left`` (the same axis for a
+    DoF on the midline); None when the axes are not mirror images, up to sign."""
+    a = np.asarray(axis_left, float)
+    b = np.asarray(axis_right, float)
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    image = -MIRROR @ a
+    if np.allclose(image, b, atol=1e-6):
+        return 1
+    if np.allclose(image, -b, atol=1e-6):
+        return -1
+    return None
+
+
+def is_descriptor_path(ref: str) -> bool:
+    return ref.endswith(DESCRIPTOR_SUFFIXES)
+
+
 def get(name: str) -> Character:
     """The bundled character called ``name``."""
-    return CHARACTERS[name]
+    if name not in BUNDLED:
+        raise KeyError(name)
+    return _bundled(name)
 
 
-from anima.characters.walker import WALKER  # noqa: E402
+@functools.cache
+def _bundled(name: str) -> Character:
+    from anima.characters import descriptor
 
-CHARACTERS: dict[str, Character] = {WALKER.name: WALKER}
+    return descriptor.load(HERE / BUNDLED[name])
+
+
+def resolve(ref: str, base_dir: Path | str = Path(".")) -> Character:
+    """The character ``ref`` names: a bundled name, or a descriptor file relative to
+    ``base_dir``. Raises DescriptorError (a one-line user mistake)."""
+    from anima.characters import descriptor
+
+    if not is_descriptor_path(ref):
+        if ref not in BUNDLED:
+            raise descriptor.DescriptorError(
+                f"unknown character {ref!r} (known: {', '.join(BUNDLED)}); "
+                "or name a descriptor file (.yaml)")
+        return get(ref)
+    path = Path(ref) if Path(ref).is_absolute() else Path(base_dir) / ref
+    return descriptor.load_cached(path.resolve())

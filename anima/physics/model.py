@@ -36,6 +36,7 @@ from anima import scenes
 from anima.characters import Character
 
 LOCK_KINDS = ("rotation", "translation")
+CONTACT_FOUND = 1  # a contact sensor's data: 1 while any contact is found
 PHANTOM_MASS = 1e-3  # kg
 PHANTOM_PREFIX = "phantom_"
 # Lock constraints: near-hard (impedance 0.9999, MuJoCo's maximum) and deadbeat:
@@ -171,7 +172,7 @@ def build(character: Character, *, scene: str = "flat", scene_options: Mapping |
     lock_map = _check_locks(character, locks)
     root_xy = np.asarray(root_xy, dtype=float).reshape(2)
 
-    spec = mujoco.MjSpec.from_file(str(character.mjcf))
+    spec = character_spec(character)
     features = scenes.add_scene(spec, scene, scene_options)
     spec.option.timestep = float(sim_dt)
 
@@ -194,6 +195,66 @@ def build(character: Character, *, scene: str = "flat", scene_options: Mapping |
     layout = _layout(m, character, body_ids, qpos0, lock_map, features, sim_dt, scene,
                      phantom_ids, equality_ids)
     return m, layout
+
+
+def character_spec(character: Character) -> mujoco.MjSpec:
+    """The character's MJCF as Anima simulates it, before the scene is added.
+
+    Only the root's subtree stays under the world: the model's own floor, lights,
+    props and keyframes go (a scene adds the world). The model's actuators, sensors,
+    equality constraints and contact pairs are replaced by Anima's: a PD position
+    actuator per DoF (the joint's gains, its torque limit as force range, the DoF's
+    range as control range), a contact sensor between each body and the world, and
+    the root's centre-of-mass velocity. Every colliding character geom collides
+    with the world only (contype 1, conaffinity 0; scene geoms are the reverse).
+    Integration is implicitfast, which integrates the PD damping implicitly.
+    """
+    spec = mujoco.MjSpec.from_file(str(character.mjcf))
+    _keep_only_the_character(spec, character.root)
+    for kind in (spec.actuators, spec.sensors, spec.equalities, spec.pairs, spec.keys):
+        for element in list(kind):
+            spec.delete(element)
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    to_unit = (lambda deg: deg) if spec.compiler.degree else np.radians
+    for joint in character.joints:
+        for dof in joint.dofs:
+            hinge = spec.joint(dof.name)
+            hinge.range = [float(to_unit(v)) for v in dof.range_deg]
+            hinge.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act = spec.add_actuator(name=dof.name, target=dof.name,
+                                    trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            _clear_actuator_defaults(act)
+            act.set_to_position(kp=joint.kp, kv=joint.kv, inheritrange=True)
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.forcerange = [-joint.torque_limit, joint.torque_limit]
+    for body in character.bodies:
+        spec.add_sensor(name=f"contact_{body}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=body,
+                        reftype=mujoco.mjtObj.mjOBJ_BODY, refname="world",
+                        intprm=[CONTACT_FOUND, 0, 1])
+        for geom in spec.body(body).geoms:
+            if geom.contype or geom.conaffinity:
+                geom.contype, geom.conaffinity = 1, 0
+    spec.add_sensor(name="com_vel", type=mujoco.mjtSensor.mjSENS_SUBTREELINVEL,
+                    objtype=mujoco.mjtObj.mjOBJ_BODY, objname=character.root)
+    return spec
+
+
+def _clear_actuator_defaults(act) -> None:
+    """Undo what the model's default actuator class set (a gear, a control range,
+    dynamics): Anima's actuators are plain PD servos."""
+    act.gear = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    act.ctrlrange = [0.0, 0.0]
+    act.dyntype = mujoco.mjtDyn.mjDYN_NONE
+    act.dynprm = [1.0] + [0.0] * 9
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+
+
+def _keep_only_the_character(spec: mujoco.MjSpec, root: str) -> None:
+    world = spec.worldbody
+    for element in [*world.bodies, *world.geoms, *world.sites, *world.lights, *world.cameras]:
+        if element.name != root:
+            spec.delete(element)
 
 
 def _placed(m0: mujoco.MjModel, character: Character, body_ids, pose: Mapping[str, float],

@@ -296,11 +296,10 @@ class Spec(_Model):
 
     @field_validator("character", mode="before")
     @classmethod
-    def _known_character(cls, value: Any) -> str:
+    def _known_character(cls, value: Any, info: ValidationInfo) -> str:
         if not isinstance(value, str):
             raise ValueError(f"must be a string (got {show(value)})")
-        if value not in characters.CHARACTERS:
-            raise ValueError(f"unknown character {value!r}" + hint(value, list(characters.CHARACTERS)))
+        resolve.character(value, info.data.get("base_dir", Path(".")))
         return value
 
     @field_validator("plugins", mode="before")
@@ -365,6 +364,7 @@ class Spec(_Model):
         char = resolve.character_of(info)
         if char is None:
             return value
+        value = resolve.head_rule(value, char)
         if value.allowed_contacts is None:
             return value.model_copy(update={"allowed_contacts": tuple(sorted(char.ground_ok))})
         resolve.check_contacts(value.allowed_contacts, char)
@@ -378,6 +378,7 @@ class Spec(_Model):
     @model_validator(mode="after")
     def _across_sections(self) -> Spec:
         terms.check_priorities(self.reward_terms())
+        resolve.check_roles(self)
         return self
 
     # -- derived -------------------------------------------------------------
@@ -393,7 +394,7 @@ class Spec(_Model):
 
     @property
     def character_desc(self) -> characters.Character:
-        return characters.get(self.character)
+        return characters.resolve(self.character, self.base_dir)
 
     @property
     def all_poses(self) -> dict[str, dict[str, float]]:

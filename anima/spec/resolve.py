@@ -19,10 +19,26 @@ from anima.spec.yaml_format import read_yaml
 DOF_RANGE_SLACK_DEG = 1e-9  # a pose exactly at a DoF's limit, up to rounding, is inside
 
 
+def character(ref: str, base_dir: Path) -> characters.Character:
+    """The character ``ref`` names (a bundled name or a descriptor file); the
+    descriptor's own one-line error otherwise."""
+    from anima.characters.descriptor import DescriptorError
+
+    if not characters.is_descriptor_path(ref) and ref not in characters.BUNDLED:
+        raise ValueError(f"unknown character {ref!r}" + hint(ref, list(characters.BUNDLED))
+                         + "; or name a descriptor file (.yaml)")
+    try:
+        return characters.resolve(ref, base_dir)
+    except DescriptorError as err:
+        raise ValueError(str(err)) from None
+
+
 def character_of(info: ValidationInfo) -> characters.Character | None:
     """The spec's character, when it validated (else its error comes first)."""
-    name = info.data.get("character")
-    return characters.CHARACTERS.get(name) if name is not None else None
+    ref = info.data.get("character")
+    if ref is None:
+        return None
+    return characters.resolve(ref, info.data.get("base_dir", Path(".")))
 
 
 # -- labels -----------------------------------------------------------------
@@ -231,3 +247,43 @@ def check_contacts(bodies: tuple[str, ...], char: characters.Character) -> None:
             raise fail(f"unknown body {body!r}" + hint(body, list(char.bodies),
                                                        f"the {char.name}'s bodies"),
                        "allowed_contacts", i)
+
+
+# -- roles ------------------------------------------------------------------
+
+HEAD_RULE_LABEL = "HeadHeightRelFeet"  # what termination.head_below reads
+
+
+def head_rule(termination, char: characters.Character):
+    """``termination`` with head_below off for a character without the roles it reads,
+    unless the user set it (then check_roles says which role is missing)."""
+    from anima import labels
+
+    missing = set(labels.get(HEAD_RULE_LABEL).roles) - set(char.roles)
+    if missing and "head_below" not in termination.model_fields_set:
+        return termination.model_copy(update={"head_below": None})
+    return termination
+
+
+def labels_read(spec) -> list[tuple[tuple, str]]:
+    """(where, label) for every label the spec reads."""
+    out = [((section, i, "label"), item.label) for section, i, item in spec.realtime_items()]
+    out += [(("rewards", i, "label"), r.label) for i, r in enumerate(spec.rewards)]
+    if spec.termination.head_below is not None:
+        out.append((("termination", "head_below"), HEAD_RULE_LABEL))
+    return out
+
+
+def check_roles(spec) -> None:
+    """Every label the spec reads finds its roles in the character."""
+    from anima import labels
+
+    char = spec.character_desc
+    for where, name in labels_read(spec):
+        missing = [r for r in labels.get(name).roles if r not in char.roles]
+        if missing:
+            has = ", ".join(char.roles) or "none"
+            raise SpecError(where, f"{name} reads the role{'s' if len(missing) > 1 else ''} "
+                            f"{', '.join(missing)}, which character {spec.character!r} has not got "
+                            f"(its roles: {has}; a descriptor's roles: section names them)")
+

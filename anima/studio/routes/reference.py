@@ -25,7 +25,7 @@ def character_named(request: Request, key: str) -> characters.Character:
         return characters.get(name)
     except KeyError:
         raise ApiError(404, f"no character {name!r} (characters: "
-                            f"{', '.join(characters.CHARACTERS)})") from None
+                            f"{', '.join(characters.BUNDLED)})") from None
 
 
 def character_json(char: characters.Character) -> dict:
@@ -73,7 +73,7 @@ async def labels(request):
 
 
 async def characters_list(request):
-    return JSONResponse(sorted(characters.CHARACTERS))
+    return JSONResponse(list(characters.BUNDLED))
 
 
 async def scenes_list(request):

@@ -2,8 +2,9 @@
   The seed's Walker (ML-Agents' Walker) at human proportions: 1.70 m, 70 kg.
 
   16 bodies, 13 actuated joints, 26 hinge DoFs; hands are fixed to the forearms.
-  Names, axes, ranges, gains and torque limits must match the descriptor in
-  walker.py (tests/test_physics.py checks them).  Conventions: x forward, y left,
+  The descriptor walker.yaml names the actuated joints with their gains and
+  torque limits; Anima adds the PD actuators and the contact sensors from it
+  (anima.physics.model.character_spec).  Conventions: x forward, y left,
   z up.  With every joint angle at 0 the character stands upright, arms hanging,
   feet flat; anima.physics.model.build places it on the ground.
 
@@ -42,7 +43,6 @@
       <joint type="hinge" armature="0.02" damping="1" limited="true"/>
       <geom contype="1" conaffinity="0" condim="3" friction="1 0.02 0.001"
             solref="0.015 1" rgba="0.80 0.60 0.45 1"/>
-      <position forcelimited="true" inheritrange="1"/>
       <default class="foot">
         <joint armature="0.04"/>
         <geom rgba="0.25 0.25 0.30 1"/>
@@ -136,53 +136,4 @@
       </body>
     </body>
   </worldbody>
-
-  <actuator>
-    <position class="walker" name="spine_flex" joint="spine_flex" kp="500" kv="25" forcerange="-250 250"/>
-    <position class="walker" name="spine_twist" joint="spine_twist" kp="500" kv="25" forcerange="-250 250"/>
-    <position class="walker" name="spine_bend" joint="spine_bend" kp="500" kv="25" forcerange="-250 250"/>
-    <position class="walker" name="chest_flex" joint="chest_flex" kp="400" kv="20" forcerange="-200 200"/>
-    <position class="walker" name="chest_twist" joint="chest_twist" kp="400" kv="20" forcerange="-200 200"/>
-    <position class="walker" name="chest_bend" joint="chest_bend" kp="400" kv="20" forcerange="-200 200"/>
-    <position class="walker" name="head_flex" joint="head_flex" kp="120" kv="6" forcerange="-60 60"/>
-    <position class="walker" name="head_twist" joint="head_twist" kp="120" kv="6" forcerange="-60 60"/>
-    <position class="walker" name="left_thigh_flex" joint="left_thigh_flex" kp="600" kv="30" forcerange="-300 300"/>
-    <position class="walker" name="left_thigh_abduct" joint="left_thigh_abduct" kp="600" kv="30" forcerange="-300 300"/>
-    <position class="walker" name="left_shin_flex" joint="left_shin_flex" kp="500" kv="25" forcerange="-250 250"/>
-    <position class="walker" name="left_foot_flex" joint="left_foot_flex" kp="600" kv="12" forcerange="-120 120"/>
-    <position class="walker" name="left_foot_invert" joint="left_foot_invert" kp="600" kv="12" forcerange="-120 120"/>
-    <position class="walker" name="left_foot_twist" joint="left_foot_twist" kp="600" kv="12" forcerange="-120 120"/>
-    <position class="walker" name="left_upper_arm_flex" joint="left_upper_arm_flex" kp="200" kv="10" forcerange="-100 100"/>
-    <position class="walker" name="left_upper_arm_abduct" joint="left_upper_arm_abduct" kp="200" kv="10" forcerange="-100 100"/>
-    <position class="walker" name="left_forearm_flex" joint="left_forearm_flex" kp="160" kv="8" forcerange="-80 80"/>
-    <position class="walker" name="right_thigh_flex" joint="right_thigh_flex" kp="600" kv="30" forcerange="-300 300"/>
-    <position class="walker" name="right_thigh_abduct" joint="right_thigh_abduct" kp="600" kv="30" forcerange="-300 300"/>
-    <position class="walker" name="right_shin_flex" joint="right_shin_flex" kp="500" kv="25" forcerange="-250 250"/>
-    <position class="walker" name="right_foot_flex" joint="right_foot_flex" kp="600" kv="12" forcerange="-120 120"/>
-    <position class="walker" name="right_foot_invert" joint="right_foot_invert" kp="600" kv="12" forcerange="-120 120"/>
-    <position class="walker" name="right_foot_twist" joint="right_foot_twist" kp="600" kv="12" forcerange="-120 120"/>
-    <position class="walker" name="right_upper_arm_flex" joint="right_upper_arm_flex" kp="200" kv="10" forcerange="-100 100"/>
-    <position class="walker" name="right_upper_arm_abduct" joint="right_upper_arm_abduct" kp="200" kv="10" forcerange="-100 100"/>
-    <position class="walker" name="right_forearm_flex" joint="right_forearm_flex" kp="160" kv="8" forcerange="-80 80"/>
-  </actuator>
-
-  <sensor>
-    <contact name="contact_pelvis" body1="pelvis" body2="world" data="found"/>
-    <contact name="contact_spine" body1="spine" body2="world" data="found"/>
-    <contact name="contact_chest" body1="chest" body2="world" data="found"/>
-    <contact name="contact_head" body1="head" body2="world" data="found"/>
-    <contact name="contact_left_thigh" body1="left_thigh" body2="world" data="found"/>
-    <contact name="contact_left_shin" body1="left_shin" body2="world" data="found"/>
-    <contact name="contact_left_foot" body1="left_foot" body2="world" data="found"/>
-    <contact name="contact_right_thigh" body1="right_thigh" body2="world" data="found"/>
-    <contact name="contact_right_shin" body1="right_shin" body2="world" data="found"/>
-    <contact name="contact_right_foot" body1="right_foot" body2="world" data="found"/>
-    <contact name="contact_left_upper_arm" body1="left_upper_arm" body2="world" data="found"/>
-    <contact name="contact_left_forearm" body1="left_forearm" body2="world" data="found"/>
-    <contact name="contact_left_hand" body1="left_hand" body2="world" data="found"/>
-    <contact name="contact_right_upper_arm" body1="right_upper_arm" body2="world" data="found"/>
-    <contact name="contact_right_forearm" body1="right_forearm" body2="world" data="found"/>
-    <contact name="contact_right_hand" body1="right_hand" body2="world" data="found"/>
-    <subtreelinvel name="com_vel" body="pelvis"/>
-  </sensor>
 </mujoco>
