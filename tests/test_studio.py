@@ -621,7 +621,8 @@ def test_characters_are_looked_up_alike(env):
                  "/api/poses?character=nobody", "/api/poses/crouch?character=nobody"):
         r = client.get(path)
         assert r.status_code == 404 and r.json() == {
-            "error": "no character 'nobody' (characters: walker)"}, path
+            "error": "no character 'nobody' (characters: walker, humanoid, quadruped, "
+                     "or a descriptor file in the workspace)"}, path
     assert client.get("/api/poses?character=walker").json()["builtin"]["crouch"]
 
 

@@ -33,6 +33,7 @@ MAX_MESSAGE = 64 * 1024  # bytes of one incoming message
 PUSH_S = 0.1             # s, how long a push acts: its impulse is force * PUSH_S
 MAX_FORCE = 5000.0       # N, per component
 MAX_VALUE = 1e6          # |target| accepted by "set"
+MESH_DIGITS = 5          # decimals of a mesh vertex sent to the page (10 µm)
 
 Finite = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_VALUE, le=MAX_VALUE)]
 Force = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_FORCE, le=MAX_FORCE)]
@@ -207,12 +208,39 @@ def geoms(model, data=None) -> list[dict]:
     return out
 
 
+def meshes(model) -> dict[str, dict]:
+    """The mesh of every mesh geom, by name: {"vertices": [x, y, z, ...], "faces": [i,
+    j, k, ...]} (flat lists, vertices in metres rounded to MESH_DIGITS). The vertices
+    are in the frame of the geoms that use the mesh: MuJoCo moves a mesh's vertices to
+    its centre and principal axes and each geom's pos and quat by as much."""
+    out = {}
+    for g in range(model.ngeom):
+        if int(model.geom_type[g]) != mujoco.mjtGeom.mjGEOM_MESH:
+            continue
+        m = int(model.geom_dataid[g])
+        if model.mesh(m).name in out:
+            continue  # another geom's mesh too
+        v0, nv = int(model.mesh_vertadr[m]), int(model.mesh_vertnum[m])
+        f0, nf = int(model.mesh_faceadr[m]), int(model.mesh_facenum[m])
+        out[model.mesh(m).name] = {
+            "vertices": [round(float(x), MESH_DIGITS) for x in model.mesh_vert[v0:v0 + nv].ravel()],
+            "faces": [int(i) for i in model.mesh_face[f0:f0 + nf].ravel()],
+        }
+    return out
+
+
+def describe_model(model, data, bodies) -> dict:
+    """What a 3D page needs to draw a model (the 'hello' message's model part): its
+    geoms (static ones placed as in ``data``), the meshes they use, the streamed bodies."""
+    return {"geoms": geoms(model, data), "meshes": meshes(model), "bodies": list(bodies)}
+
+
 def model_description(env) -> dict:
     """What a 3D page needs to draw the character and scene (the 'hello' message's body)."""
     data = mujoco.MjData(env.model)
     data.qpos[:] = env.layout.qpos0
     mujoco.mj_forward(env.model, data)
-    return {"geoms": geoms(env.model, data), "bodies": list(env.spec.character_desc.bodies)}
+    return describe_model(env.model, data, env.spec.character_desc.bodies)
 
 
 # -- one live simulation ----------------------------------------------------

@@ -1,10 +1,13 @@
 """The studio's workspace: a folder holding ``specs/``, ``poses/`` and ``runs/``.
 
-Every path the API takes goes through :meth:`Workspace.resolve`, which refuses
-(:class:`PathRefused`, HTTP 400) NUL bytes, absolute paths, ``..`` components,
-backslashes, hidden components and anything whose real path (symlinks
-followed) leaves the area it names. Nothing outside the workspace is read or
-written; the bundled presets are read from the package, never written.
+Every path the API takes goes through :meth:`Workspace.resolve` (or, for a
+character's descriptor, which may sit anywhere in the workspace,
+:meth:`Workspace.resolve_in_workspace`), which refuses (:class:`PathRefused`, HTTP
+400) NUL bytes, absolute paths, ``..`` components, backslashes, hidden components
+and anything whose real path (symlinks followed) leaves the area it names. A
+character's MJCF, and every file it reads, must be inside the workspace too
+(:meth:`Workspace.check_descriptor`). Nothing outside the workspace is read or
+written; the bundled presets and characters are read from the package, never written.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ import yaml
 
 from anima import characters
 from anima import spec as spec_lib
+from anima.characters.descriptor import DescriptorError, load_cached
+from anima.studio import descriptors
 
 AREAS = ("specs", "poses", "runs")
 SPEC_SUFFIXES = (".yaml", ".yml")
@@ -107,6 +112,15 @@ class Workspace:
         """``rel`` (a '/'-separated path inside ``area``) as an absolute path, or PathRefused."""
         if area not in AREAS:
             raise PathRefused(f"unknown area {area!r}")
+        return self._resolve_under(self.area(area).resolve(), rel, suffixes)
+
+    def resolve_in_workspace(self, rel: str, *, suffixes: tuple[str, ...] = ()) -> Path:
+        """``rel`` (a '/'-separated path from the workspace's root) as an absolute path,
+        by the rules of :meth:`resolve`."""
+        return self._resolve_under(self.root, rel, suffixes)
+
+    @staticmethod
+    def _resolve_under(base: Path, rel: str, suffixes: tuple[str, ...]) -> Path:
         if not isinstance(rel, str) or "\x00" in rel:
             raise PathRefused("path: NUL bytes are not allowed")
         if not rel:
@@ -128,12 +142,15 @@ class Workspace:
                                   f"(got {p!r})")
         if suffixes and not rel.endswith(suffixes):
             raise PathRefused(f"path: must end with {' or '.join(suffixes)} (got {rel!r})")
-        base = self.area(area).resolve()
         target = base.joinpath(*parts)
         real = Path(os.path.realpath(target))  # follows every symlink on the way
         if real != base and base not in real.parents:
             raise PathRefused("path: leads outside the workspace (through a symbolic link)")
         return real
+
+    def contains(self, path: Path) -> bool:
+        """Whether ``path``'s real path (symlinks followed) is inside the workspace."""
+        return self.root in Path(os.path.realpath(path)).parents
 
     def relative(self, area: str, path: Path) -> str:
         return path.relative_to(self.area(area).resolve()).as_posix()
@@ -168,11 +185,48 @@ class Workspace:
                 out.append(p.relative_to(base).as_posix())
         return out
 
+    # -- characters -----------------------------------------------------------
+
+    def character_files(self) -> list[str]:
+        """The workspace's character descriptors, as paths from its root."""
+        return [p.relative_to(self.root).as_posix() for p in descriptors.find(self.root)
+                if self.contains(p)]
+
+    def character(self, ref: str) -> characters.Character:
+        """The character ``ref`` names: a bundled name, or a descriptor's path from the
+        workspace's root. KeyError for an unknown name; PathRefused for a path (or an
+        MJCF) leading out; Invalid (path "character") for a broken descriptor."""
+        if not characters.is_descriptor_path(ref):
+            return characters.get(ref)
+        path = self.resolve_in_workspace(ref, suffixes=characters.DESCRIPTOR_SUFFIXES)
+        if not path.is_file():
+            raise KeyError(ref)
+        self.check_descriptor(path)
+        try:
+            return load_cached(path)
+        except DescriptorError as err:
+            raise Invalid("character", str(err).replace(str(path), ref)) from None
+
+    def check_descriptor(self, path: Path) -> None:
+        """The descriptor's MJCF, and every file compiling it reads, inside the
+        workspace; else PathRefused, one line naming the descriptor and its field."""
+        rel = path.relative_to(self.root).as_posix()
+        mjcf = descriptors.mjcf_of(path)
+        if mjcf is None:
+            return  # no mjcf to read: the descriptor's loader names the mistake
+        if not self.contains(path.parent / mjcf):
+            raise PathRefused(f"{rel}: mjcf: must be a file inside the workspace (got {mjcf!r})")
+        for read in descriptors.mjcf_files(path.parent / mjcf):
+            if not self.contains(read):
+                raise PathRefused(f"{rel}: mjcf: {Path(mjcf).name} reads {str(read)!r}, "
+                                  "outside the workspace")
+
     # -- specs ----------------------------------------------------------------
 
     def check_references(self, data: Any, base_dir: Path) -> None:
-        """A spec's file references (plugins, a poses file) must stay inside the workspace;
-        plugins only as ``.py`` files (a module name could import anything)."""
+        """A spec's file references (plugins, a poses file, a character's descriptor and
+        what its MJCF reads) must stay inside the workspace; plugins only as ``.py``
+        files (a module name could import anything)."""
         if not isinstance(data, Mapping):
             return
         plugins = data.get("plugins")
@@ -187,6 +241,13 @@ class Workspace:
         poses = data.get("poses")
         if isinstance(poses, str):
             self._inside(poses, base_dir, "poses")
+        character = data.get("character")
+        if isinstance(character, str) and characters.is_descriptor_path(character):
+            self._inside(character, base_dir, "character")
+            try:
+                self.check_descriptor(Path(os.path.realpath(base_dir / character)))
+            except PathRefused as err:
+                raise Invalid("character", str(err)) from None
 
     def _inside(self, ref: str, base_dir: Path, where: str) -> None:
         if "\x00" in ref or os.path.isabs(ref):

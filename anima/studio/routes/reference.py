@@ -12,20 +12,23 @@ from starlette.routing import Route
 from anima import characters
 from anima.studio.routes.bodies import read_pose_body
 from anima.studio.routes.errors import ApiError
+from anima.studio.state import studio_of
 from anima.studio.workspace import validate_pose
 
 DEFAULT_CHARACTER = "walker"
 
 
 def character_named(request: Request, key: str) -> characters.Character:
-    """The character the query parameter ``key`` names (default walker); 404 if unknown.
-    The character routes take ``?name=``, the pose routes ``?character=``."""
+    """The character the query parameter ``key`` names (default walker): a bundled name
+    or a descriptor's path from the workspace's root; 404 if there is none, 400 for a
+    path (or an MJCF) leading out of the workspace, 422 for a broken descriptor. The
+    character routes take ``?name=``, the pose routes ``?character=``."""
     name = request.query_params.get(key, DEFAULT_CHARACTER)
     try:
-        return characters.get(name)
+        return studio_of(request).workspace.character(name)
     except KeyError:
-        raise ApiError(404, f"no character {name!r} (characters: "
-                            f"{', '.join(characters.BUNDLED)})") from None
+        raise ApiError(404, f"no character {name!r} (characters: {', '.join(characters.BUNDLED)}, "
+                            "or a descriptor file in the workspace)") from None
 
 
 def character_json(char: characters.Character) -> dict:
@@ -58,11 +61,11 @@ def placed_data(model, layout, *, forward: bool = True):
 
 
 def model_json(model, layout, bodies) -> dict:
-    """What a page draws: the model's geoms at its start and the streamed bodies (the
-    body of the play socket's ``hello``)."""
+    """What a page draws: the model's geoms and meshes at its start and the streamed
+    bodies (the body of the play socket's ``hello``)."""
     from anima.studio import play as play_lib
 
-    return {"geoms": play_lib.geoms(model, placed_data(model, layout)), "bodies": list(bodies)}
+    return play_lib.describe_model(model, placed_data(model, layout), bodies)
 
 
 async def labels(request):
@@ -73,7 +76,9 @@ async def labels(request):
 
 
 async def characters_list(request):
-    return JSONResponse(list(characters.BUNDLED))
+    """The bundled characters' names, then the workspace's descriptors (paths from its root)."""
+    found = await asyncio.to_thread(studio_of(request).workspace.character_files)
+    return JSONResponse([*characters.BUNDLED, *found])
 
 
 async def scenes_list(request):

@@ -1,6 +1,7 @@
 // The character (and its scene) in three.js, drawn from MuJoCo's geoms as the server
 // describes them (GET /api/character/geoms, GET /api/play/{run}/geoms, the play
-// socket's hello) and posed with world body poses {name: [x, y, z, qw, qx, qy, qz]}.
+// socket's hello: the geoms, the meshes they use, the moving bodies) and posed with
+// world body poses {name: [x, y, z, qw, qx, qy, qz]}.
 // World: MuJoCo's, x forward, y left, z up.
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
@@ -13,7 +14,20 @@ export interface Geom {
   pos: number[];
   quat: number[]; // w, x, y, z
   rgba: number[];
-  mesh?: string;
+  mesh?: string; // a mesh geom's mesh, a key of the model's meshes
+}
+
+/** One mesh: flat lists, vertices (x, y, z, ...) in the frame of the geoms using it. */
+export interface MeshData {
+  vertices: number[];
+  faces: number[]; // three vertex indices per triangle
+}
+
+/** What the server sends to draw a model. */
+export interface ModelDesc {
+  geoms: Geom[];
+  meshes: Record<string, MeshData>;
+  bodies: string[];
 }
 
 export type BodyPoses = Record<string, number[]>; // name -> [x, y, z, qw, qx, qy, qz]
@@ -40,8 +54,19 @@ function checkerTexture(): THREE.Texture {
   return t;
 }
 
+/** A mesh's three.js geometry: a triangle list, flat-shaded (each face its own normal). */
+export function meshGeometry(m: MeshData): THREE.BufferGeometry {
+  const indexed = new THREE.BufferGeometry();
+  indexed.setAttribute("position", new THREE.Float32BufferAttribute(m.vertices, 3));
+  indexed.setIndex(m.faces);
+  const geo = indexed.toNonIndexed();
+  indexed.dispose();
+  geo.computeVertexNormals();
+  return geo;
+}
+
 /** A three.js geometry for one MuJoCo geom (in the geom's own frame), or null (not drawn). */
-export function geometryFor(g: Geom): THREE.BufferGeometry | null {
+export function geometryFor(g: Geom, meshes: Record<string, MeshData>): THREE.BufferGeometry | null {
   const [a = 0, b = 0, c = 0] = g.size;
   switch (g.type) {
     case "sphere":
@@ -68,8 +93,12 @@ export function geometryFor(g: Geom): THREE.BufferGeometry | null {
       const h = b > 0 ? 2 * b : 2 * FLOOR_HALF;
       return new THREE.PlaneGeometry(w, h); // in the xy plane, normal +z: MuJoCo's plane
     }
+    case "mesh": {
+      const m = g.mesh ? meshes[g.mesh] : undefined;
+      return m ? meshGeometry(m) : null;
+    }
     default:
-      return null; // meshes (no vertex data sent), heightfields
+      return null; // heightfields
   }
 }
 
@@ -88,7 +117,7 @@ export class CharacterScene {
   private resize: ResizeObserver | null = null;
   private disposed = false;
 
-  constructor(canvasParent: HTMLElement, geoms: Geom[], bodies?: string[]) {
+  constructor(canvasParent: HTMLElement, model: ModelDesc) {
     this.parent = canvasParent;
     this.scene = new THREE.Scene();
     this.scene.background = new THREE.Color(0xe8eef5);
@@ -115,8 +144,8 @@ export class CharacterScene {
     sun.position.set(3, -4, 6);
     this.scene.add(sun);
 
-    for (const name of bodies ?? []) this.bodyGroup(name);
-    this.addGeoms(geoms);
+    for (const name of model.bodies) this.bodyGroup(name);
+    this.addGeoms(model.geoms, model.meshes);
 
     this.fit();
     if (typeof ResizeObserver !== "undefined") {
@@ -143,9 +172,9 @@ export class CharacterScene {
   }
 
   /** Add geoms (moving ones under their body's group, static ones at their world pose). */
-  addGeoms(geoms: Geom[]): void {
+  addGeoms(geoms: Geom[], meshes: Record<string, MeshData>): void {
     for (const g of geoms) {
-      const geo = geometryFor(g);
+      const geo = geometryFor(g, meshes);
       const alpha = g.rgba?.[3] ?? 1;
       if (!geo || alpha <= 0) continue;
       let mat: THREE.Material;

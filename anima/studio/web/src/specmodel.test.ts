@@ -1,7 +1,8 @@
 import { describe, expect, it } from "vitest";
 import type { CheckReport } from "./apitypes";
 import {
-  type RewardRow, type SpecDraft, applyInitialPose, cleanSpec, contactsOf, setContact, clone, fieldForError, joinPath, libraryRef, locksOf, parsePath,
+  type RewardRow, type SpecDraft, applyInitialPose, characterInWorkspace, characterName, characterRef, cleanSpec,
+  contactsOf, setContact, clone, fieldForError, joinPath, libraryRef, locksOf, parsePath, rebaseCharacter,
   rewardRows, setErrorReward, setLock, setSymmetry, symmetryOf,
 } from "./specmodel";
 
@@ -205,5 +206,47 @@ describe("ground contacts", () => {
     expect(spec.termination).toEqual({ allowed_contacts: ["right_foot"] });
     setContact(spec, "left_foot", true, ok);
     expect("termination" in spec).toBe(false);
+  });
+});
+
+describe("a workspace character, named from the spec's folder", () => {
+  // [workspace path, spec path inside specs/, the spec's character:]
+  const cases: [string, string, string][] = [
+    ["robots/dog.yaml", "run.yaml", "../robots/dog.yaml"],
+    ["robots/dog.yaml", "deep/er/run.yaml", "../../../robots/dog.yaml"],
+    ["specs/dog.yaml", "run.yaml", "dog.yaml"],
+    ["specs/deep/dog.yml", "deep/run.yaml", "dog.yml"],
+    ["specs/dog.yaml", "deep/run.yaml", "../dog.yaml"],
+    ["specs/other/dog.yaml", "deep/run.yaml", "../other/dog.yaml"],
+    ["dog.yaml", "", "../dog.yaml"],
+  ];
+  it("is written relative to the spec and read back to the workspace path", () => {
+    for (const [file, spec, ref] of cases) {
+      expect(characterRef(file, spec)).toBe(ref);
+      expect(characterInWorkspace(ref, spec)).toBe(file);
+    }
+    expect(characterInWorkspace("./x/../robots/dog.yaml", "run.yaml")).toBe("specs/robots/dog.yaml");
+  });
+  it("leaves bundled names as they are; a path leading out is null", () => {
+    expect(characterRef("humanoid", "deep/run.yaml")).toBe("humanoid");
+    expect(characterInWorkspace("humanoid", "deep/run.yaml")).toBe("humanoid");
+    expect(characterInWorkspace("../../dog.yaml", "run.yaml")).toBeNull();
+    expect(characterInWorkspace("/etc/dog.yaml", "run.yaml")).toBeNull();
+  });
+  it("is what the character routes are asked for (the path itself when it leads out)", () => {
+    expect(characterName({ character: "../robots/dog.yaml" }, "run.yaml")).toBe("robots/dog.yaml");
+    expect(characterName({}, "run.yaml")).toBe("walker");
+    expect(characterName({ character: "../../dog.yaml" }, "run.yaml")).toBe("../../dog.yaml");
+  });
+  it("keeps naming the same file when the spec is to be saved elsewhere", () => {
+    const spec: SpecDraft = { character: "../robots/dog.yaml" };
+    expect(rebaseCharacter(spec, "run.yaml", "boats/run.yaml")).toBe(true);
+    expect(spec.character).toBe("../../robots/dog.yaml");
+    expect(rebaseCharacter(spec, "boats/run.yaml", "boats/other.yaml")).toBe(false);
+    expect(rebaseCharacter(spec, "boats/run.yaml", "run.yaml")).toBe(true);
+    expect(spec.character).toBe("../robots/dog.yaml");
+    const bundled: SpecDraft = { character: "humanoid" };
+    expect(rebaseCharacter(bundled, "run.yaml", "boats/run.yaml")).toBe(false);
+    expect(bundled.character).toBe("humanoid");
   });
 });

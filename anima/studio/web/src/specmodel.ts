@@ -176,6 +176,69 @@ export function applyInitialPose(spec: SpecDraft, choice: PoseChoice, specPath =
   spec.initial_pose = choice.name;
 }
 
+/** Whether a spec's ``character:`` names a descriptor file (else a bundled character). */
+export function isDescriptorRef(ref: string): boolean {
+  return /\.ya?ml$/.test(ref);
+}
+
+/** ``parts`` with each "." dropped and each ".." taking back the part before it; null
+ * when a ".." climbs above the first part. */
+function normalized(parts: string[]): string[] | null {
+  const out: string[] = [];
+  for (const p of parts) {
+    if (p === "" || p === ".") continue;
+    if (p !== "..") out.push(p);
+    else if (!out.pop()) return null;
+  }
+  return out;
+}
+
+/** The folder a spec saved at specs/<specPath> sits in, as parts from the workspace's root. */
+function specFolder(specPath: string): string[] | null {
+  return normalized(["specs", ...specPath.split("/").slice(0, -1)]);
+}
+
+/** The workspace path (from its root, as GET /api/characters lists it) of the character
+ * a spec saved at specs/<specPath> names: a bundled name as it is, a descriptor's path
+ * resolved from the spec's folder (the spec loader's rule); null when it leads out of
+ * the workspace. */
+export function characterInWorkspace(ref: string, specPath: string): string | null {
+  if (!isDescriptorRef(ref)) return ref;
+  const folder = specFolder(specPath);
+  const parts = folder && !ref.startsWith("/") ? normalized([...folder, ...ref.split("/")]) : null;
+  return parts ? parts.join("/") : null;
+}
+
+/** How a spec saved at specs/<specPath> names the character at ``workspacePath``: a
+ * bundled name as it is, a descriptor by its path from the spec's folder. */
+export function characterRef(workspacePath: string, specPath: string): string {
+  const folder = specFolder(specPath);
+  if (!isDescriptorRef(workspacePath) || !folder) return workspacePath;
+  const target = workspacePath.split("/");
+  let common = 0;
+  while (common < folder.length && common < target.length - 1 && folder[common] === target[common]) common++;
+  return [...Array(folder.length - common).fill(".."), ...target.slice(common)].join("/");
+}
+
+/** The name the character routes take (``?name=``) for the spec's character. */
+export function characterName(spec: SpecDraft, specPath: string): string {
+  const ref = String(spec.character ?? "walker");
+  return characterInWorkspace(ref, specPath) ?? ref; // leading out: the server says why
+}
+
+/** Keep the spec's character naming the same descriptor file when the spec is to be saved
+ * at ``to`` instead of ``from`` (paths inside specs/); whether it changed. */
+export function rebaseCharacter(spec: SpecDraft, from: string, to: string): boolean {
+  const ref = spec.character;
+  if (typeof ref !== "string" || !isDescriptorRef(ref)) return false;
+  const file = characterInWorkspace(ref, from);
+  if (file === null || specFolder(to) === null) return false;
+  const moved = characterRef(file, to);
+  if (moved === ref) return false;
+  spec.character = moved;
+  return true;
+}
+
 function isEmpty(v: unknown): boolean {
   return v === undefined || (Array.isArray(v) && v.length === 0) ||
     (v !== null && typeof v === "object" && !Array.isArray(v) && Object.keys(v as object).length === 0);

@@ -1,5 +1,6 @@
 // The play socket's messages (docs/studio.md, "WebSocket /ws/play/{run}"), typed, with
 // checks that turn an unexpected message into an error instead of a crash later.
+import type { MeshData } from "../scene3d";
 
 export type Vec3 = [number, number, number];
 /** A body's world pose: x, y, z, qw, qx, qy, qz (MuJoCo's order). */
@@ -44,6 +45,7 @@ export interface Hello {
   push: { impulse_s: number; max_force: number };
   bodies: string[];
   geoms: Geom[];
+  meshes: Record<string, MeshData>;
 }
 
 export type TargetValue = number | Vec3;

@@ -41,8 +41,8 @@ export class PlayScene {
     hello: Hello,
     private handlers: SteerHandlers = {},
   ) {
-    this.view = new CharacterScene(parent, hello.geoms, hello.bodies);
-    this.root = hello.bodies.includes("pelvis") ? "pelvis" : (hello.bodies[0] ?? null);
+    this.view = new CharacterScene(parent, hello);
+    this.root = hello.bodies[0] ?? null; // a character's bodies begin with its root
     let k = 0;
     for (const item of hello.items) {
       if (item.kind !== "position") continue;

@@ -1,13 +1,11 @@
 // The pose editor: the character in 3D, a slider per DoF, save a named pose, use it
 // as the spec's initial pose.
+import type { CharacterDesc } from "../apitypes";
 import type { Ctx } from "../ctx";
 import { ApiError } from "../api";
 import { debounce, h } from "../dom";
-import { CharacterScene, type Geom } from "../scene3d";
-import { applyInitialPose } from "../specmodel";
-
-interface Dof { name: string; joint: string; range_deg: [number, number] }
-interface CharacterDesc { name: string; bodies: string[]; dofs: Dof[]; poses: Record<string, Record<string, number>> }
+import { CharacterScene, type ModelDesc } from "../scene3d";
+import { applyInitialPose, characterName } from "../specmodel";
 
 export function mount(el: HTMLElement, ctx: Ctx): void {
   const { api, store } = ctx;
@@ -29,7 +27,8 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
         status,
         sliders)));
 
-  let character = String(store.spec.character ?? "walker");
+  // the spec's character as the character routes name it (a descriptor: from the workspace's root)
+  const character = characterName(store.spec, store.path);
   let desc: CharacterDesc | null = null;
   let scene: CharacterScene | null = null;
   let pose: Record<string, number> = {};
@@ -176,9 +175,8 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
   (async () => {
     try {
       desc = await api.get<CharacterDesc>(`/api/character?name=${encodeURIComponent(character)}`);
-      const model = await api.get<{ geoms: Geom[]; bodies: string[] }>(
-        `/api/character/geoms?name=${encodeURIComponent(character)}`);
-      scene = new CharacterScene(canvasBox, model.geoms, model.bodies);
+      const model = await api.get<ModelDesc>(`/api/character/geoms?name=${encodeURIComponent(character)}`);
+      scene = new CharacterScene(canvasBox, model);
       buildSliders();
       await loadPoses();
       showPose(desc.poses.stand ?? {});
@@ -192,8 +190,7 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
 
   // the spec's character may change: rebuild for it
   const unsubscribe = store.onChange((spec, source) => {
-    const c = String(spec.character ?? "walker");
-    if (c !== character && source !== "pose") {
+    if (characterName(spec, store.path) !== character && source !== "pose") {
       unsubscribe();
       scene?.dispose();
       scene = null;

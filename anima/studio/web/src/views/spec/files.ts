@@ -4,7 +4,7 @@
 import { ApiError, encPath } from "../../api";
 import type { Ctx } from "../../ctx";
 import { h } from "../../dom";
-import { type SpecDraft, cleanSpec } from "../../specmodel";
+import { type SpecDraft, cleanSpec, rebaseCharacter } from "../../specmodel";
 import type { SpecEditor } from "./view";
 
 interface SpecFile { path: string; yaml: string; spec?: SpecDraft; invalid?: { error: string } }
@@ -25,10 +25,15 @@ export class Toolbar {
   private specFiles: string[] = [];
 
   constructor(private ctx: Ctx, private editor: SpecEditor) {
-    this.pathInput.addEventListener("input", () => {
-      ctx.store.path = this.pathInput.value.trim();
-      editor.validateSoon();
-    });
+    this.pathInput.addEventListener("input", () => this.moved(this.pathInput.value.trim()));
+  }
+
+  /** The spec is to be saved at ``path`` now: its character keeps naming the same file. */
+  private moved(path: string): void {
+    const from = this.ctx.store.path;
+    this.ctx.store.path = path;
+    if (rebaseCharacter(this.ctx.store.spec, from, path)) this.ctx.store.update(() => {}, "path");
+    this.editor.validateSoon();
   }
 
   /** The toolbar's row of controls. */

@@ -1,6 +1,6 @@
 // Character and scene: the character, the scene type and its options, the initial pose.
 import { h } from "../../dom";
-import { applyInitialPose, type SpecDraft } from "../../specmodel";
+import { applyInitialPose, characterName, characterRef, type SpecDraft } from "../../specmodel";
 import type { Editor } from "./editor";
 import { errorSlot, setKey } from "./form";
 
@@ -9,12 +9,15 @@ function withValue(known: string[], value: string): string[] {
   return known.includes(value) ? known : [value, ...known];
 }
 
+/** The character picker: the bundled characters and the workspace's descriptors, by
+ * their paths from the workspace's root; the spec names a descriptor relative to its
+ * own folder. */
 function characterField(spec: SpecDraft, ed: Editor): HTMLElement {
-  const name = spec.character ?? "walker";
+  const name = characterName(spec, ed.specPath());
   return ed.kit.choice("character", withValue(ed.ref.characters, name), name, (v) => {
-    spec.character = v;
+    spec.character = characterRef(v, ed.specPath());
     void ed.loadCharacter().then(() => ed.kit.edited(true));
-  }, { label: "character" });
+  }, { label: "character", attrs: { "data-testid": "character-select" } });
 }
 
 function sceneType(spec: SpecDraft): string {

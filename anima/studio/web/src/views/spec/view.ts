@@ -5,7 +5,7 @@ import { ApiError } from "../../api";
 import type { CharacterDesc, CheckReport } from "../../apitypes";
 import type { Ctx, TabName } from "../../ctx";
 import { debounce, h } from "../../dom";
-import { type SpecDraft, cleanSpec, clone } from "../../specmodel";
+import { type SpecDraft, characterName, cleanSpec, clone } from "../../specmodel";
 import { renderBodies, renderSymmetry } from "./bodies";
 import type { Editor, Reference } from "./editor";
 import { clearErrors, showErrorAtField } from "./errors";
@@ -83,7 +83,7 @@ export class SpecEditor implements Editor {
   }
 
   async loadCharacter(): Promise<void> {
-    const name = encodeURIComponent(String(this.spec.character ?? "walker"));
+    const name = encodeURIComponent(characterName(this.spec, this.specPath()));
     try {
       this.ref.character = await this.ctx.api.get<CharacterDesc>(`/api/character?name=${name}`);
       const poses = await this.ctx.api.get<{ saved: Record<string, Record<string, number>> }>(`/api/poses?character=${name}`);
