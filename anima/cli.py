@@ -235,10 +235,16 @@ def _add_studio_command(sub) -> None:
     p.set_defaults(func=_delegate("studio"))
 
 
+def _add_character_command(sub) -> None:
+    from anima.characters.cli import add_command
+
+    add_command(sub)
+
+
 # the subcommands, in the order ``anima --help`` lists them
-_COMMANDS = (_add_labels_command, _add_check_command, _add_bench_command, _add_train_command,
-             _add_eval_command, _add_play_command, _add_export_command, _add_render_command,
-             _add_studio_command)
+_COMMANDS = (_add_labels_command, _add_check_command, _add_character_command,
+             _add_bench_command, _add_train_command, _add_eval_command, _add_play_command,
+             _add_export_command, _add_render_command, _add_studio_command)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -95,6 +95,7 @@ def _character(data: Any, path: Path) -> Character:
     mjcf = (path.parent / _name(data, "mjcf")).resolve()
     model = compile_mjcf(mjcf)
     all_bodies = subtree(model, root, "root")
+    _check_joint_kinds(model, all_bodies)
     bodies = tuple(data.get("bodies") or all_bodies)
     _check(bodies[0] == root, "bodies", f"must begin with the root {root!r}")
     for b in bodies:
@@ -139,6 +140,19 @@ def subtree(model: mujoco.MjModel, root: str, field: str) -> tuple[str, ...]:
             _check(bool(name), field, f"body {b} under {root!r} has no name: name every body")
             out.append(name)
     return tuple(out)
+
+
+def _check_joint_kinds(model: mujoco.MjModel, bodies: tuple[str, ...]) -> None:
+    """Under the root's free joint, hinges only: a ball joint must become three hinges,
+    a slide joint has no place in a character."""
+    for body in bodies[1:]:
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+            kind = mujoco.mjtJoint(model.jnt_type[j]).name.removeprefix("mjJNT_").lower()
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint {j}"
+            _check(kind == "hinge", "mjcf", f"{kind} joint {name!r} on body {body!r}: Anima "
+                   "simulates hinges under the root (make a ball joint three hinges; "
+                   "remove slides)")
 
 
 def _name(data: dict, key: str) -> str:

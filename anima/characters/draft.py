@@ -107,6 +107,7 @@ def draft(mjcf: Path, name: str | None = None) -> Draft:
     roles = _roles(model, bodies, names, root, notes)
     ground = _ground(bodies, names, roles, notes)
     joints = _joints(model, data, bodies, names, pairs, ground, notes)
+    _note_actuators(model, notes)
     return Draft(_yaml(name or mjcf.stem, mjcf.name, names, root, joints, pairs, roles, ground),
                  notes)
 
@@ -300,6 +301,17 @@ def _torque_limit(model, data, body, hinges, ground, bodies) -> tuple[float, str
     limit = max(GRAVITY * mass * max(reach, 0.05), 1.0)
     why = ("the body's weight shared by the feet" if carries_ground else "the limb's weight")
     return round(limit, 1), f"from the masses: {why} x {max(reach, 0.05):.2f} m lever"
+
+
+def _note_actuators(model: mujoco.MjModel, notes: list[str]) -> None:
+    if model.nu == 0:
+        return
+    on_tendons = sum(1 for a in range(model.nu)
+                     if model.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT)
+    notes.append(f"the model's {model.nu} actuators are replaced by Anima's PD actuators, one "
+                 "per hinge; motors on a hinge gave its joint's torque limit (gear x range)"
+                 + (f"; {on_tendons} drive tendons or sites, so those joints' limits come "
+                    "from the masses" if on_tendons else ""))
 
 
 def _share_limits(joints: list[_Joint], pairs: dict[int, int]) -> None:

@@ -21,6 +21,7 @@ def warnings(spec: Spec) -> tuple[str, ...]:
         out += _item_warnings(spec, items, n)
     out += [f"poses.{name} replaces the {spec.character}'s built-in pose {name!r}"
             for name in spec.poses if name in spec.character_desc.poses]
+    out += _size_warnings(spec, items)
     terms = spec.reward_terms()
     if terms and all(t.priority == 0 for t in terms):
         out.append("rewards: every priority is 0, so the step reward is always 0")
@@ -70,3 +71,41 @@ def _drift(where: str, section: str, item: RealtimeInfo | RealtimePosition) -> l
     a = one_sided[0]
     return [f"{where}: random_during_episode offsets in [{num(lo[a])}, {num(hi[a])}] "
             f"along {'xyz'[a]} never change sign, so the target drifts without bound"]
+
+
+HEIGHT_MARGIN = 1.1  # a height target this far above the standing value is out of reach
+
+
+def _size_warnings(spec: Spec, items: Items) -> list[str]:
+    """Targets and tolerances written for another body: a height target above what
+    the character's label reads standing (times HEIGHT_MARGIN), and a tolerance in
+    metres larger than the character is tall."""
+    from anima.characters.size import standing
+
+    stature = standing(spec.character_desc)
+    who = f"the {spec.character_desc.name}'s"
+    out = []
+    for section, i, item in items:
+        stand = stature.labels.get(item.label)
+        if section == "realtime_info" and "Height" in item.label and item.generation != \
+                "random_during_episode" and stand is not None and item.max > stand * HEIGHT_MARGIN:
+            out.append(f"{section}[{i}] ({item.label}): max {num(item.max)} m is above {who} "
+                       f"standing {item.label} ({stand:.2f} m): a target it cannot reach")
+    for where, term in _length_tolerances(spec, items):
+        if term.tol_min > stature.height:
+            out.append(f"{where}: tol_min {num(term.tol_min)} m is more than {who} height "
+                       f"({stature.height:.2f} m): a tolerance for a bigger body?")
+    return out
+
+
+def _length_tolerances(spec: Spec, items: Items):
+    """(where, tolerances) of every reward and error term on a label in metres."""
+    from anima import labels
+
+    for i, reward in enumerate(spec.rewards):
+        if labels.get(reward.label).unit == "m":
+            yield f"rewards[{i}] ({reward.label})", reward
+    for section, i, item in items:
+        if labels.get(item.label).unit == "m":
+            yield f"{section}[{i}].error_reward ({item.label})", item.error_reward
+
