@@ -200,7 +200,7 @@ def measure(st: Static, state: EnvState, raw, full_action):
         fallen |= labels_lib.read("HeadHeightRelFeet", frame) < st.head_below
     fallen |= (frame.contact * st.forbidden).sum(-1) > 0
     truncated = (t >= st.max_steps) & ~fallen
-    rec = [jnp.reshape(labels_lib.read(n, frame), (b, -1)) for n in st.record]
+    rec = [jnp.reshape(labels_lib.read_record(n, frame), (b, -1)) for n in st.record]
     recorded = jnp.concatenate(rec, -1) if rec else jnp.zeros((b, 0))
     new = state._replace(key=key, t=t, target=target, action=full_action, prev_action=state.action)
     return new, StepOut(terms.sum(-1), fallen, truncated, terms, r_norm, errors, chan, target,
@@ -270,18 +270,20 @@ class Tables:
 
 def tables(spec, record: tuple[str, ...] = ()) -> Tables:
     """The model and constants of ``spec``'s environment. ``record``: registry labels
-    measured after every step into ``StepOut.recorded`` (a position label gives
-    three columns, ``Label.x`` / ``.y`` / ``.z``), for metrics beyond the rewards."""
-    unknown = [n for n in record if n not in labels_lib.REGISTRY]
+    (or ``contact:<body>`` records, see :func:`anima.labels.read_record`) measured after
+    every step into ``StepOut.recorded`` (a position label gives three columns,
+    ``Label.x`` / ``.y`` / ``.z``), for metrics beyond the rewards."""
+    char = spec.character_desc
+    contacts = {labels_lib.contact_record(b) for b in char.bodies}
+    unknown = [n for n in record if n not in labels_lib.REGISTRY and n not in contacts]
     if unknown:
         raise KeyError(f"unknown labels to record: {', '.join(unknown)}")
-    char = spec.character_desc
     model, lay = build(char, scene=spec.scene.type, scene_options=spec.scene.options,
                        pose_deg=spec.initial_pose, locks=spec.locks, sim_dt=spec.physics.sim_dt)
     ctrl_dt = spec.physics.ctrl_dt
     record_names = tuple(
         n2 for n in record for n2 in
-        ((f"{n}.{c}" for c in "xyz") if labels_lib.REGISTRY[n].kind == "position" else (n,)))
+        ((f"{n}.{c}" for c in "xyz") if labels_lib.record_kind(n) == "position" else (n,)))
     return Tables(model=model, static=_static(spec, lay, ctrl_dt, tuple(record)),
                   substeps=int(round(ctrl_dt / spec.physics.sim_dt)), ctrl_dt=ctrl_dt,
                   reset_noise=float(np.deg2rad(spec.physics.reset_noise_deg)),

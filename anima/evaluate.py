@@ -185,6 +185,8 @@ def _summary_lines(result: dict) -> list[str]:
 
 def _gait_lines(gait: dict) -> list[str]:
     """Contact correlation, lead, flight, phase offset and the footfall diagram."""
+    if "pair_correlations" in gait:
+        return _many_feet_lines(gait)
     corr = gait["contact_correlation"]
     lead = gait["lead_consistency"]
     lines = [
@@ -202,6 +204,21 @@ def _gait_lines(gait: dict) -> list[str]:
                      f"{ff['step_s']:g} s ({len(ff['left']) * ff['step_s']:g} s after settling)")
         lines.append(f"    L {ff['left']}")
         lines.append(f"    R {ff['right']}")
+    return lines
+
+
+def _many_feet_lines(gait: dict) -> list[str]:
+    """Every pair of feet's contact correlation, flight and a footfall line per foot."""
+    lines = [f"  foot contact corr     ({gait['gait_episodes']} episodes), "
+             f"flight {gait['flight_fraction']:.1%}"]
+    lines += [f"    {pair.replace('|', ' / '):<40} " + ("n/a" if c is None else f"{c:+.2f}")
+              for pair, c in gait["pair_correlations"].items()]
+    ff = gait["feet_footfalls"]
+    width = max(map(len, ff), default=0)
+    if any(ff.values()):
+        lines.append(f"  footfalls             # on the ground, . in the air, one mark per "
+                     f"{gait['step_s']:g} s")
+        lines += [f"    {foot:<{width}} {marks}" for foot, marks in ff.items()]
     return lines
 
 

@@ -145,6 +145,26 @@ def read(name: str, frame: Frame) -> "jax.Array":
     return REGISTRY[name].fn(frame)
 
 
+# A record name ``contact:<body>`` reads one body's ground contact (0 or 1): the
+# gait metrics of a character whose feet have no roles (four feet, say).
+CONTACT_PREFIX = "contact:"
+
+
+def contact_record(body: str) -> str:
+    return CONTACT_PREFIX + body
+
+
+def read_record(name: str, frame: Frame) -> "jax.Array":
+    """A label's value, or a ``contact:<body>`` record's, in ``frame``."""
+    if name.startswith(CONTACT_PREFIX):
+        return frame.contact[:, frame.names.index(name.removeprefix(CONTACT_PREFIX))]
+    return read(name, frame)
+
+
+def record_kind(name: str) -> Kind:
+    return "scalar" if name.startswith(CONTACT_PREFIX) else REGISTRY[name].kind
+
+
 # --------------------------------------------------------------------------
 # Built-in labels (the seed's Figure 29, and a few more)
 

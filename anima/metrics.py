@@ -25,6 +25,11 @@ takes one episode's trace after the settling time and returns plain numbers;
   alternating run with 59% flight and no double support has a correlation of only
   −0.26, and a phase offset of 0.5.
 - **flight fraction**: the share of steps with neither foot on the ground.
+- **many feet** (a character whose feet have no left/right roles, as a quadruped):
+  the contact correlation of every pair of the bodies allowed to touch the ground
+  (``contact:<body>`` records), the flight fraction (no foot down) and a footfall
+  line per foot. A trot reads positive on the diagonal pairs and negative on the
+  lateral ones; a bound positive on the front pair and on the hind pair.
 - **footfalls**: a gait diagram of the longest episode's first
   :data:`FOOTFALL_S` settled seconds, one mark per control step and foot
   (``#`` on the ground, ``.`` in the air), so a run, a skip and a hop can be told
@@ -59,9 +64,28 @@ def footfall_marks(contact: np.ndarray) -> str:
     return "".join("#" if c > 0.5 else "." for c in np.asarray(contact))
 
 
+def foot_records(spec) -> tuple[str, ...]:
+    """The records whose contacts make the gait: the feet by role (a biped), else every
+    body allowed to touch the ground (``contact:<body>``, a quadruped's four feet)."""
+    from anima import labels
+
+    char = spec.character_desc
+    if {"left_foot", "right_foot"} <= set(char.roles):
+        return GAIT_LABELS
+    return tuple(labels.contact_record(b) for b in char.bodies if b in char.ground_ok)
+
+
+def mean_labels(spec) -> tuple[str, ...]:
+    """The :data:`MEAN_LABELS` whose roles ``spec``'s character has."""
+    from anima import labels
+
+    roles = set(spec.character_desc.roles)
+    return tuple(n for n in MEAN_LABELS if set(labels.get(n).roles) <= roles)
+
+
 def gait_labels(spec) -> tuple[str, ...]:
-    """The registry labels :func:`episode_metrics` needs for ``spec``'s scene."""
-    names = list(GAIT_LABELS) + list(MEAN_LABELS)
+    """The records :func:`episode_metrics` needs for ``spec``'s character and scene."""
+    names = list(foot_records(spec)) + list(mean_labels(spec))
     if spec.scene.type == "stairs":
         names += ["LeftFoot", "RightFoot"]
     if spec.scene.type == "doors":
@@ -144,22 +168,12 @@ def episode_metrics(trace: Mapping[str, np.ndarray], spec, ctrl_dt: float,
                     settle_steps: int = 0) -> dict:
     """Raw counts of one episode; ``trace`` maps record names to [T] series from the
     episode's first step; the gait counts skip the first ``settle_steps``."""
-    left = np.asarray(trace["LeftFootContact"])[settle_steps:]
-    right = np.asarray(trace["RightFootContact"])[settle_steps:]
-    lf, rf = lead_counts(left, right, max(1, int(round(PAIR_WINDOW_S / ctrl_dt))))
-    phases = phase_offsets(left, right)
-    footfall_steps = max(1, int(round(FOOTFALL_S / ctrl_dt)))
-    out = {
-        "correlation": contact_correlation(left, right),
-        "left_first": lf, "right_first": rf,
-        "phase_sum": float(phases.sum()), "phase_strides": len(phases),
-        "flight_steps": int(np.sum((np.asarray(left) < 0.5) & (np.asarray(right) < 0.5))),
-        "steps": len(left),
-        "footfalls": {"left": footfall_marks(left[:footfall_steps]),
-                      "right": footfall_marks(right[:footfall_steps]), "step_s": ctrl_dt},
-        "sums": {n: float(np.sum(np.asarray(trace[n])[settle_steps:])) for n in MEAN_LABELS
-                 if n in trace},
-    }
+    foot_names = foot_records(spec)
+    contacts = {n: np.asarray(trace[n])[settle_steps:] for n in foot_names}
+    out = (_biped_metrics(contacts["LeftFootContact"], contacts["RightFootContact"], ctrl_dt)
+           if foot_names == GAIT_LABELS else _many_feet_metrics(contacts, ctrl_dt))
+    out["sums"] = {n: float(np.sum(np.asarray(trace[n])[settle_steps:]))
+                   for n in mean_labels(spec) if n in trace}
     if spec.scene.type == "stairs":
         from anima.scenes import scene_features
 
@@ -175,18 +189,71 @@ def episode_metrics(trace: Mapping[str, np.ndarray], spec, ctrl_dt: float,
     return out
 
 
+def _biped_metrics(left: np.ndarray, right: np.ndarray, ctrl_dt: float) -> dict:
+    lf, rf = lead_counts(left, right, max(1, int(round(PAIR_WINDOW_S / ctrl_dt))))
+    phases = phase_offsets(left, right)
+    footfall_steps = max(1, int(round(FOOTFALL_S / ctrl_dt)))
+    return {
+        "correlation": contact_correlation(left, right),
+        "left_first": lf, "right_first": rf,
+        "phase_sum": float(phases.sum()), "phase_strides": len(phases),
+        "flight_steps": int(np.sum((np.asarray(left) < 0.5) & (np.asarray(right) < 0.5))),
+        "steps": len(left),
+        "footfalls": {"left": footfall_marks(left[:footfall_steps]),
+                      "right": footfall_marks(right[:footfall_steps]), "step_s": ctrl_dt},
+    }
+
+
+def _many_feet_metrics(contacts: Mapping[str, np.ndarray], ctrl_dt: float) -> dict:
+    """Every pair of feet's contact correlation, flight and the footfall diagram."""
+    from anima.labels import CONTACT_PREFIX
+
+    names = list(contacts)
+    short = {n: n.removeprefix(CONTACT_PREFIX) for n in names}
+    footfall_steps = max(1, int(round(FOOTFALL_S / ctrl_dt)))
+    on = np.stack([contacts[n] > 0.5 for n in names], 0)
+    return {
+        "pair_correlations": {f"{short[a]}|{short[b]}": contact_correlation(contacts[a], contacts[b])
+                              for i, a in enumerate(names) for b in names[i + 1:]},
+        "flight_steps": int(np.sum(~on.any(0))),
+        "steps": on.shape[1],
+        "feet_footfalls": {short[n]: footfall_marks(contacts[n][:footfall_steps]) for n in names},
+        "step_s": ctrl_dt,
+    }
+
+
+def _summarize_many_feet(episodes: list[dict]) -> dict:
+    pairs = episodes[0]["pair_correlations"]
+    corr = {p: [e["pair_correlations"][p] for e in episodes
+                if np.isfinite(e["pair_correlations"][p])] for p in pairs}
+    steps = sum(e["steps"] for e in episodes)
+    return {
+        "pair_correlations": {p: float(np.mean(v)) if v else None for p, v in corr.items()},
+        "gait_episodes": min(len(v) for v in corr.values()) if corr else 0,
+        "flight_fraction": sum(e["flight_steps"] for e in episodes) / steps if steps else 0.0,
+        "feet_footfalls": max((e["feet_footfalls"] for e in episodes),
+                              key=lambda f: len(next(iter(f.values()), ""))),
+        "step_s": episodes[0]["step_s"],
+    }
+
+
 def summarize(episodes: list[dict]) -> dict:
     """Aggregate :func:`episode_metrics` rows into eval's ``gait`` / ``stairs`` / ``doors``."""
-    out: dict = {}
     if not episodes:
-        return out
+        return {}
+    many = "pair_correlations" in episodes[0]
+    gait = _summarize_many_feet(episodes) if many else _summarize_biped(episodes)
+    return _summarize_rest(episodes, {"gait": gait})
+
+
+def _summarize_biped(episodes: list[dict]) -> dict:
     corr = [e["correlation"] for e in episodes if np.isfinite(e["correlation"])]
     lf = sum(e["left_first"] for e in episodes)
     rf = sum(e["right_first"] for e in episodes)
     steps = sum(e["steps"] for e in episodes)
     strides = sum(e.get("phase_strides", 0) for e in episodes)
     phase_sum = sum(e.get("phase_sum", 0.0) for e in episodes)
-    out["gait"] = {
+    gait = {
         "contact_correlation": float(np.mean(corr)) if corr else None,
         "gait_episodes": len(corr),
         "lead_consistency": abs(lf - rf) / (lf + rf) if lf + rf else None,
@@ -197,8 +264,13 @@ def summarize(episodes: list[dict]) -> dict:
         "flight_fraction": sum(e["flight_steps"] for e in episodes) / steps if steps else 0.0,
     }
     if "footfalls" in episodes[0]:
-        out["gait"]["footfalls"] = max((e["footfalls"] for e in episodes),
-                                       key=lambda f: len(f["left"]))
+        gait["footfalls"] = max((e["footfalls"] for e in episodes), key=lambda f: len(f["left"]))
+    return gait
+
+
+def _summarize_rest(episodes: list[dict], out: dict) -> dict:
+    """The means and the scene's counts (stairs climbed, doors passed)."""
+    steps = sum(e["steps"] for e in episodes)
     names = episodes[0].get("sums", {})
     out["means"] = {n: (sum(e["sums"][n] for e in episodes) / steps if steps else None)
                     for n in names}

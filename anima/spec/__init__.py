@@ -34,7 +34,7 @@ labels or files), :mod:`~anima.spec.models` (the models),
 """
 
 from anima.spec.errors import SpecError
-from anima.spec.io import dump, from_dict, load, loads, to_dict
+from anima.spec.io import dump, from_dict, load, loads, relocated, to_dict
 from anima.spec.models import (
     ErrorReward,
     Physics,
@@ -54,5 +54,5 @@ from anima.spec.yaml_format import read_yaml
 __all__ = [
     "GENERATIONS", "ErrorReward", "Physics", "RealtimeInfo", "RealtimePosition", "Reward",
     "RewardTerm", "Scene", "Spec", "SpecError", "Termination", "Training",
-    "check_report", "dump", "from_dict", "load", "loads", "read_yaml", "to_dict",
+    "check_report", "dump", "from_dict", "load", "loads", "read_yaml", "relocated", "to_dict",
 ]

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -120,3 +121,22 @@ def to_dict(spec: Spec) -> dict:
 def dump(spec: Spec) -> str:
     """YAML text that :func:`loads` back (with ``spec.base_dir``) to an equal spec."""
     return write_yaml(to_dict(spec))
+
+
+def relocated(spec: Spec, base_dir: Path | str) -> Spec:
+    """``spec`` with its file references (a character descriptor, plugin files, a poses
+    file) rewritten relative to ``base_dir``, for a copy written there (a run's snapshot)."""
+    from anima import characters
+
+    def moved(ref: str) -> str:
+        path = Path(ref) if Path(ref).is_absolute() else Path(spec.base_dir) / ref
+        return os.path.relpath(path.resolve(), Path(base_dir).resolve())
+
+    update: dict[str, Any] = {"base_dir": Path(base_dir)}
+    if characters.is_descriptor_path(spec.character):
+        update["character"] = moved(spec.character)
+    update["plugins"] = tuple(moved(p) if p.endswith(".py") else p for p in spec.plugins)
+    if spec.poses_file is not None:
+        update["poses_file"] = moved(spec.poses_file)
+    return spec.model_copy(update=update)
+

@@ -74,7 +74,7 @@ def check_resume(run_dir: Path, spec) -> None:
     if not spec_file.is_file():
         raise UsageError(f"{run_dir}: nothing to resume (no spec.yaml); drop --resume to start a run")
     stored = yaml.safe_load(spec_file.read_text()) or {}
-    given = yaml.safe_load(spec_lib.dump(spec)) or {}
+    given = yaml.safe_load(spec_lib.dump(spec_lib.relocated(spec, run_dir))) or {}
     if (key := _first_difference(stored, given)) is not None:
         raise UsageError(f"{spec_file} differs from the given spec in '{key}': resume with the "
                          "spec the run was trained on, or start a new --run-dir")
@@ -88,8 +88,9 @@ def _first_difference(stored: dict, given: dict) -> str | None:
 
 
 def write_snapshot(run_dir: Path, spec) -> None:
+    """``spec.yaml``: the spec, its file references made relative to the run directory."""
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "spec.yaml").write_text(spec_lib.dump(spec))
+    (run_dir / "spec.yaml").write_text(spec_lib.dump(spec_lib.relocated(spec, run_dir)))
 
 
 def run_record(cfg: Config, lr_scale: float, backend: str) -> dict:
