@@ -233,8 +233,9 @@ def _pairs(data: Any, joints: tuple[Joint, ...]) -> dict[str, tuple[str, str]]:
             mirrored = (dl.range_deg if dl.mirror > 0
                         else (-dl.range_deg[1], -dl.range_deg[0]))
             _check(np.allclose(mirrored, dr.range_deg, atol=RANGE_SLACK_DEG), at,
-                   f"{dr.name!r} range {list(dr.range_deg)} is not the mirror of {dl.name!r}'s "
-                   f"{list(dl.range_deg)} (sign {dl.mirror:+d}): set ranges to match")
+                   f"{dr.name!r} range {list(dr.range_deg)} is not the mirror (sign "
+                   f"{dl.mirror:+d}) of {dl.name!r} range {list(dl.range_deg)}: set ranges "
+                   "to match")
         out[str(pair)] = (left.name, right.name)
     return out
 

@@ -266,7 +266,7 @@ def _joints(model, data, bodies, names, pairs, ground, notes) -> list[_Joint]:
                     ranges[jname] = (float(want[0]), float(want[1]),
                                      f"the MJCF has [{have[0]:g}, {have[1]:g}]; mirrored from {lname}")
                     notes.append(f"hinge {jname!r}: range [{have[0]:g}, {have[1]:g}] is not the mirror "
-                                 f"of {lname!r}'s: the draft mirrors {lname!r}'s; check it")
+                                 f"of {lname!r} range: the draft mirrors {lname!r}; check it")
             elif not model.jnt_limited[j]:
                 ranges[jname] = (-90.0, 90.0, "the MJCF gives no range: a guess, check it")
                 notes.append(f"hinge {jname!r} has no range: the draft guesses [-90, 90] degrees")
