@@ -147,6 +147,17 @@ def build_model(pol, doc: str = ""):
     return model
 
 
+def _character_facts(spec) -> dict:
+    """What a game engine needs to drive the character: its bodies (the observation's
+    order) and each joint's DoFs, torque limit at strength 1 and PD gains."""
+    char = spec.character_desc
+    return {"name": char.name, "ref": spec.character, "root": char.root,
+            "bodies": list(char.bodies),
+            "joints": [{"body": j.name, "dofs": [d.name for d in j.dofs],
+                        "torque_limit": j.torque_limit, "kp": j.kp, "kv": j.kv}
+                       for j in char.joints]}
+
+
 def sidecar(pol, onnx_path: Path, spec_path: Path | None) -> dict:
     """What FILE.json holds: every input and output slot by name, and the run's facts."""
     from anima.env import observation_names
@@ -179,6 +190,7 @@ def sidecar(pol, onnx_path: Path, spec_path: Path | None) -> dict:
                         "names": list(acts.full_names)},
         },
         "policy_actions": list(acts.names),
+        "character": _character_facts(spec),
         "symmetry": dict(spec.symmetry),
         "realtime_info": [i.model_dump(mode="json") for i in spec.realtime_info],
         "realtime_positions": [p.model_dump(mode="json") for p in spec.realtime_positions],

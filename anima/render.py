@@ -72,6 +72,17 @@ def gl_platform() -> str | None:
     return next((p for p in order if _works(p)), None)
 
 
+VIEW_HEIGHT = 1.7  # m: the scenes' camera views frame a character this tall (the Walker)
+
+
+def _size_scale(char) -> float:
+    """The camera distance factor for ``char``: smaller characters are filmed closer
+    (down to half the distance); taller ones as the Walker."""
+    from anima.characters.size import standing
+
+    return float(np.clip(standing(char).height / VIEW_HEIGHT, 0.5, 1.0))
+
+
 def _gl_context(width: int, height: int):
     platform = gl_platform()
     if platform is None:
@@ -110,8 +121,9 @@ class Renderer:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         st = env.static
         self.camera.trackbodyid = int(st.layout.body_ids[st.root])
-        self.camera.distance, self.camera.azimuth, self.camera.elevation = \
+        distance, self.camera.azimuth, self.camera.elevation = \
             scenes.camera_view(env.spec.scene.type)
+        self.camera.distance = distance * _size_scale(env.spec.character_desc)
         self.viewport = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), np.uint8)
         self._mj = mujoco

@@ -324,15 +324,54 @@ def _within(sweep: dict, bar: float) -> str:
     return f"{sum(ok)}/{len(ok)} values within, widest run {span}"
 
 
+def _top_speed(name: str) -> float:
+    """The top of the preset's CoMVelX range (3 m/s for the Walker's)."""
+    from anima import spec as spec_lib
+
+    spec = spec_lib.load(spec_path(name))
+    return max(item.max for item in spec.realtime_info if item.label == "CoMVelX")
+
+
+def _quadruped_speed_bar(r: dict):
+    """Every held speed within 25% of itself or 0.3 m/s, whichever is larger; falls <= 1/3."""
+    sweep = r["sweep"]
+    allowed = [max(0.25 * v, 0.3) for v in sweep["values"]]
+    within = [m <= a for m, a in zip(sweep["mae"], allowed)]
+    worst = max(m / a for m, a in zip(sweep["mae"], allowed))
+    ok = all(within) and r["fall_rate"] <= 1 / 3
+    return "every speed within 25% of itself or 0.3 m/s, falls <= 1/3", \
+        (f"worst {worst:.2f} of its allowance, mean MAE {sweep['mean_mae']:.2f} m/s "
+         f"({sum(within)}/{len(within)} values within)"), ok
+
+
+def _pair_figures(pairs: dict) -> str:
+    short = lambda p: p.replace("toe_", "").replace("front_", "F").replace("back_", "H") \
+        .replace("left", "L").replace("right", "R")  # noqa: E731
+    return ", ".join(f"{short(p).replace('|', '-')} {c:+.2f}" for p, c in pairs.items()
+                     if c is not None)
+
+
 def _bar(name: str, r: dict):
     """(what is measured, the measured figure, passes?) for a preset's eval result."""
     track = {k: v["mae"] for k, v in r["tracking"].items()}
     gait = r.get("gait") or {}
+    if "sweep" in r and r["sweep"]["label"] == "CoMVelX" and name.startswith("quadruped"):
+        return _quadruped_speed_bar(r)
     if "sweep" in r and r["sweep"]["label"] == "CoMVelX":
         w = r["sweep"]["worst_mae"]
-        ok = w <= 0.4 and r["fall_rate"] <= 1 / 3 and r["sweep"]["values"][-1] >= 3.0
-        return "every speed 0..3 m/s within 0.4 m/s MAE, falls <= 1/3", \
+        top = _top_speed(name)
+        ok = w <= 0.4 and r["fall_rate"] <= 1 / 3 and r["sweep"]["values"][-1] >= top
+        return f"every speed 0..{top:g} m/s within 0.4 m/s MAE, falls <= 1/3", \
             f"worst {w:.2f} m/s, mean {r['sweep']['mean_mae']:.2f} ({_within(r['sweep'], 0.4)})", ok
+    pairs = gait.get("pair_correlations")
+    if pairs and name == "quadruped-trot":
+        diag = [pairs["toe_front_left|toe_back_right"], pairs["toe_front_right|toe_back_left"]]
+        return "diagonal feet in phase: both diagonal contact correlations >= +0.5", \
+            _pair_figures(pairs), all(c is not None and c >= 0.5 for c in diag)
+    if pairs and name == "quadruped-bound":
+        lateral = [pairs["toe_front_left|toe_front_right"], pairs["toe_back_right|toe_back_left"]]
+        return "twin feet together: front and hind pair contact correlations >= +0.5", \
+            _pair_figures(pairs), all(c is not None and c >= 0.5 for c in lateral)
     if name == "squat":
         w = r["sweep"]["worst_mae"]
         return "pelvis height within 0.08 m over 0.4..1.0 m", \
