@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from anima.errors import UsageError
+from anima.limits import MAX_ENVS, MAX_FRAMES, MAX_SEED, MAX_STEPS
 
 EXIT_USAGE = 2
 
@@ -128,6 +129,19 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _int_in(lo: int, hi: int):
+    """An argparse type: a whole number in [lo, hi] (the spec's size limits)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number (got {text!r})") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be in [{lo:,}, {hi:,}] (got {value:,})")
+        return value
+    return parse
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -162,7 +176,7 @@ def _add_check_command(sub) -> None:
 def _add_bench_command(sub) -> None:
     p = sub.add_parser("bench", help="measure physics and environment throughput")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--nsim", type=_positive_int, nargs="+", default=[256, 1024])
+    p.add_argument("--nsim", type=_int_in(1, MAX_ENVS), nargs="+", default=[256, 1024])
     p.add_argument("--seconds", type=_positive_float, default=3.0,
                    help="measuring time per figure")
     p.add_argument("--spec", default=None, help="spec to measure (default: presets/velocity-run.yaml)")
@@ -174,9 +188,9 @@ def _add_train_command(sub) -> None:
     p = sub.add_parser("train", help="train a spec with PPO into a run directory")
     p.add_argument("spec")
     p.add_argument("--run-dir", required=True)
-    p.add_argument("--steps", type=_positive_int, default=None)
-    p.add_argument("--envs", type=_positive_int, default=None)
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--steps", type=_int_in(1, MAX_STEPS), default=None)
+    p.add_argument("--envs", type=_int_in(1, MAX_ENVS), default=None)
+    p.add_argument("--seed", type=_int_in(0, MAX_SEED), default=None)
     p.add_argument("--resume", action="store_true")
     p.add_argument("--backend", choices=("cpu", "mjx"), default=None,
                    help="physics backend (default: the spec's physics.backend)")
@@ -186,13 +200,13 @@ def _add_train_command(sub) -> None:
 def _add_eval_command(sub) -> None:
     p = sub.add_parser("eval", help="evaluate a trained run (deterministic policy)")
     p.add_argument("run_dir")
-    p.add_argument("--episodes", type=_positive_int, default=16)
+    p.add_argument("--episodes", type=_int_in(1, MAX_ENVS), default=16)
     p.add_argument("--seconds", type=_positive_float, default=10.0)
     _add_holds_argument(p)
     p.add_argument("--sweep", default=None, metavar="LABEL",
                    help="hold each simulation at its own target, evenly over LABEL's trained "
                         "range (a scalar, or one coordinate as Label.x); reports tracking per value")
-    p.add_argument("--seed", type=int, default=0,
+    p.add_argument("--seed", type=_int_in(0, MAX_SEED), default=0,
                    help="the seed of the initial states and targets (default 0): the same seed "
                         "gives the same numbers; another seed checks a result's spread")
     p.add_argument("--json", action="store_true")
@@ -221,7 +235,7 @@ def _add_render_command(sub) -> None:
     p.add_argument("--out", required=True, metavar="FILE.mp4|FILE.png",
                    help="an mp4 video, or a .png strip of --frames frames")
     p.add_argument("--seconds", type=_positive_float, default=10.0)
-    p.add_argument("--frames", type=_positive_int, default=6, help="frames in a .png strip")
+    p.add_argument("--frames", type=_int_in(1, MAX_FRAMES), default=6, help="frames in a .png strip")
     _add_holds_argument(p)
     p.set_defaults(func=_delegate("render"))
 
@@ -268,6 +282,10 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # `anima check x.yaml | head`: the reader left, not an error
         sys.stdout = open(os.devnull, "w")
         return 0
+    except OSError as err:  # a path the system refuses (missing, read-only, full): one line
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"error: {where}{err.strerror or err}", file=sys.stderr)
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":

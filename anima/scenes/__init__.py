@@ -63,6 +63,7 @@ def camera_view(name: str) -> tuple[float, float, float]:
 _POSITIVE = {"step_depth", "steps", "width", "landing", "walls", "spacing",
              "door_width", "wall_height", "wall_width", "thickness"}
 _NONNEGATIVE = {"step_height", "start"}
+_MAXIMUM = {"steps": 200, "walls": 200}  # more would only slow the model's compilation
 
 WORLD_CONTYPE, WORLD_CONAFFINITY = 0, 1
 FLOOR_RGBA = (0.55, 0.60, 0.65, 1.0)
@@ -95,6 +96,9 @@ def resolve_options(name: str, options: Mapping[str, Any] | None = None) -> dict
             raise ValueError(f"scene option {name}.{key} must be > 0 (got {value!r})")
         if key in _NONNEGATIVE and value < 0:
             raise ValueError(f"scene option {name}.{key} must be >= 0 (got {value!r})")
+        if key in _MAXIMUM and value > _MAXIMUM[key]:
+            raise ValueError(f"scene option {name}.{key} must be at most {_MAXIMUM[key]} "
+                             f"(got {value!r})")
         out[key] = value
     if name == "doors" and out["door_width"] >= out["wall_width"]:
         raise ValueError("scene option doors.door_width must be smaller than doors.wall_width")

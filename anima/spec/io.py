@@ -22,11 +22,32 @@ def from_dict(data: Any, base_dir: Path | str = Path(".")) -> Spec:
                             "(at least a reward or a real-time item)")
     if not isinstance(data, Mapping):
         raise SpecError("", f"the top level must be a mapping of sections (got {show(data)})")
+    if nesting(data) > MAX_NESTING:
+        raise SpecError("", f"nested more than {MAX_NESTING} levels deep (a spec needs a few)")
     try:
         check_keys(data, SECTIONS)
         return Spec.model_validate(data, context={"base_dir": Path(base_dir)})
     except ValidationError as exc:
         raise from_validation_error(exc) from None
+
+
+MAX_NESTING = 32  # levels of mappings and lists; a spec's deepest is about 5
+
+
+def nesting(data: Any) -> int:
+    """How many levels of mappings and lists ``data`` holds (counted without recursion,
+    so that any depth is measured)."""
+    deepest, stack = 0, [(data, 1)]
+    while stack:
+        value, depth = stack.pop()
+        children = value.values() if isinstance(value, Mapping) else \
+            value if isinstance(value, (list, tuple)) else None
+        if children is None:
+            continue
+        deepest = max(deepest, depth)
+        if depth <= MAX_NESTING:  # deeper than that is refused anyway
+            stack.extend((child, depth + 1) for child in children)
+    return deepest
 
 
 def loads(text: str, base_dir: Path | str = Path(".")) -> Spec:

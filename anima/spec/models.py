@@ -27,16 +27,22 @@ from anima import characters, scenes
 from anima.spec import lint, resolve, terms
 from anima.spec.errors import computed, fail, hint, num, show
 from anima.spec.values import (
+    MAX_LAYERS,
+    BatchSize,
     Bool,
+    Envs,
+    Epochs,
     Generation,
-    Integer,
+    LayerSize,
     LockKind,
     NonNegative,
     Number,
     Objective,
     Positive,
-    PositiveInt,
     Priority,
+    Seed,
+    SimDt,
+    Steps,
     Str,
     SymmetryMode,
     UnitOpen,
@@ -101,7 +107,7 @@ class Scene(_Model):
 
 
 class Physics(_Model):
-    sim_dt: Positive = 0.005  # s, one physics step
+    sim_dt: SimDt = 0.005  # s, one physics step
     ctrl_dt: Positive = 0.025  # s, one decision: a whole number of physics steps
     backend: Annotated[Literal["cpu", "mjx"], BeforeValidator(choice("cpu", "mjx"))] = "cpu"
     reset_noise_deg: NonNegative = 2.0  # uniform noise on joint angles at reset
@@ -222,19 +228,19 @@ class Training(_Model):
     """Hyperparameters; the trainer owns their meaning and defaults (None: its default)."""
 
     preset: Annotated[Literal["fast", "walker"], BeforeValidator(choice("fast", "walker"))] = "fast"
-    steps: PositiveInt | None = None
-    envs: PositiveInt | None = None
-    seed: Integer | None = None
-    hidden: Annotated[tuple[PositiveInt, ...], BeforeValidator(sequence)] | None = None
+    steps: Steps | None = None
+    envs: Envs | None = None
+    seed: Seed | None = None
+    hidden: Annotated[tuple[LayerSize, ...], BeforeValidator(sequence)] | None = None
     learning_rate: Positive | None = None
     entropy_coef: NonNegative | None = None
     clip_epsilon: Positive | None = None
     gae_lambda: UnitOpen | None = None
     gamma: UnitOpen | None = None
-    batch_size: PositiveInt | None = None
-    buffer_size: PositiveInt | None = None
-    epochs: PositiveInt | None = None
-    unroll: PositiveInt | None = None
+    batch_size: BatchSize | None = None
+    buffer_size: BatchSize | None = None
+    epochs: Epochs | None = None
+    unroll: BatchSize | None = None
     normalize: Bool | None = None
     init_mean: Annotated[Literal["pose", "zero"], BeforeValidator(choice("pose", "zero"))] | None = None
     kl_target: NonNegative | None = None
@@ -244,6 +250,8 @@ class Training(_Model):
     def _some_layers(cls, value: tuple[int, ...] | None) -> tuple[int, ...] | None:
         if value is not None and not value:
             raise ValueError("must list at least one layer size")
+        if value is not None and len(value) > MAX_LAYERS:
+            raise ValueError(f"must list at most {MAX_LAYERS} layers (got {len(value)})")
         return value
 
 

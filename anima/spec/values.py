@@ -10,6 +10,8 @@ from typing import Annotated, Any, Literal, Mapping, Sequence
 
 from pydantic import BeforeValidator
 
+from anima.limits import (MAX_BATCH, MAX_ENVS, MAX_EPOCHS, MAX_LAYER, MAX_LAYERS, MAX_SEED,
+                          MAX_STEPS, MIN_SIM_DT)
 from anima.spec.errors import fail, hint, num, show, show_key, suggest
 
 
@@ -56,6 +58,17 @@ def integer(value: Any, *, positive: bool = False) -> int:
     if positive and out <= 0:
         raise ValueError(f"must be > 0 (got {out})")
     return out
+
+
+def integer_in(lo: int, hi: int):
+    """An integer in [lo, hi]: sizes beyond ``hi`` would exhaust memory or time before
+    doing anything useful, so they are refused with the limit in the rule."""
+    def check(value: Any) -> int:
+        out = integer(value)
+        if not lo <= out <= hi:
+            raise ValueError(f"must be in [{lo:,}, {hi:,}] (got {out:,})")
+        return out
+    return check
 
 
 def boolean(value: Any) -> bool:
@@ -115,6 +128,15 @@ UnitOpen = Annotated[float, BeforeValidator(bounded(0.0, 1.0, lo_open=True))]  #
 Integer = Annotated[int, BeforeValidator(integer)]
 PositiveInt = Annotated[int, BeforeValidator(lambda v: integer(v, positive=True))]
 Bool = Annotated[bool, BeforeValidator(boolean)]
+
+# Size limits (anima.limits; the command line's flags share them)
+Envs = Annotated[int, BeforeValidator(integer_in(1, MAX_ENVS))]
+Steps = Annotated[int, BeforeValidator(integer_in(1, MAX_STEPS))]
+Seed = Annotated[int, BeforeValidator(integer_in(0, MAX_SEED))]
+LayerSize = Annotated[int, BeforeValidator(integer_in(1, MAX_LAYER))]
+BatchSize = Annotated[int, BeforeValidator(integer_in(1, MAX_BATCH))]
+Epochs = Annotated[int, BeforeValidator(integer_in(1, MAX_EPOCHS))]
+SimDt = Annotated[float, BeforeValidator(bounded(MIN_SIM_DT))]
 Str = Annotated[str, BeforeValidator(string)]
 Vec3 = Annotated[tuple[Number, Number, Number], BeforeValidator(vec3)]
 

@@ -50,6 +50,9 @@ def read_yaml(text: str) -> Any:
         raise SpecError("", f"invalid YAML{where}: {problem}") from None
     except yaml.YAMLError as exc:
         raise SpecError("", f"invalid YAML: {str(exc).splitlines()[0]}") from None
+    except RecursionError:  # the parser recurses once per level of nesting
+        raise SpecError("", "invalid YAML: nested too deeply to read (a spec needs a few "
+                            "levels)") from None
 
 
 class _Dumper(yaml.SafeDumper):
