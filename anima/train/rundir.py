@@ -2,16 +2,24 @@
 
 A run directory holds ``spec.yaml`` (the snapshot trained on), ``checkpoints/``
 (the last few, atomic, checksummed: :mod:`anima.ppo.checkpoint`), TensorBoard
-event files and ``metrics.jsonl``. A checkpoint holds the policy (what
+event files, ``metrics.jsonl`` and, while it trains, ``train.lock`` (its one
+writer: :mod:`anima.train.lock`). A checkpoint holds the policy (what
 :func:`anima.policy.load` reads), the learner's state, the collector's state
 (``"env"``), the report sums (``"stats"``) and the ``"run"`` record: the
 settings trained with and the backend that trained it.
+
+A run killed at any moment resumes: from its newest valid checkpoint (newer
+invalid ones set aside, named in one line each), or from step 0 when it was
+killed before its first (said in one line); the temporary files of a write
+the kill interrupted are removed.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import yaml
@@ -20,6 +28,7 @@ from anima import spec as spec_lib
 from anima.errors import UsageError
 from anima.ppo import checkpoint
 from anima.ppo.learner import Config, resolve
+from anima.train import lock
 
 BACKEND_NAMES = {"cpu": "CPU", "mjx": "mjx"}
 
@@ -34,17 +43,37 @@ class Start:
     cfg: Config
 
 
-def start(run_dir: Path, spec, backend: str, resume: bool, *, steps: int | None,
-          envs: int | None, seed: int | None) -> Start:
-    """Check ``run_dir`` for a fresh run or a resume; UsageError (one line) if it cannot."""
-    if not resume:
+@contextlib.contextmanager
+def held(run_dir: Path, resume: bool):
+    """``run_dir`` made (for a fresh run) and locked for the block; UsageError (one line)
+    if it cannot be trained into, or another ``anima train`` holds it."""
+    if resume:
+        check_resumable(run_dir)
+    else:
         check_fresh(run_dir)
-        return Start(0, None, resolve(spec.training, steps=steps, envs=envs, seed=seed))
-    check_resume(run_dir, spec)
+    checkpoint.make_dir(run_dir)
+    with lock.held(run_dir):
+        yield
+
+
+def start(run_dir: Path, spec, backend: str, resume: bool, *, steps: int | None,
+          envs: int | None, seed: int | None, note: Callable[[str], None]) -> Start:
+    """Check ``run_dir`` (held: :func:`held`) for a fresh run or a resume and remove the
+    temporary files an interrupted write left; UsageError (one line) if it cannot start.
+    ``note`` says what a resume skipped."""
+    if resume:  # checked again under the lock: another writer may have been at work since
+        check_resume(run_dir, spec)
+    else:
+        check_fresh(run_dir)
+    for folder in (run_dir, run_dir / "checkpoints"):
+        checkpoint.remove_temporaries(folder)
+    if not resume:
+        return _first_step(spec, steps, envs, seed)
     try:
-        step, tree = checkpoint.load_latest(run_dir / "checkpoints")
-    except checkpoint.CheckpointError as err:
-        raise UsageError(str(err)) from None
+        step, tree = checkpoint.load_latest(run_dir / "checkpoints", warn=note, set_aside=True)
+    except checkpoint.CheckpointError as err:  # killed before its first checkpoint
+        note(f"{err}: starting {run_dir} over from step 0")
+        return _first_step(spec, steps, envs, seed)
     trained_on = backend_of(tree)
     if trained_on != backend:
         raise UsageError(f"{run_dir} was trained on the {BACKEND_NAMES[trained_on]} backend: "
@@ -63,16 +92,28 @@ def start(run_dir: Path, spec, backend: str, resume: bool, *, steps: int | None,
     return Start(step, _upgraded(tree), cfg)
 
 
+def _first_step(spec, steps: int | None, envs: int | None, seed: int | None) -> Start:
+    return Start(0, None, resolve(spec.training, steps=steps, envs=envs, seed=seed))
+
+
 def check_fresh(run_dir: Path) -> None:
-    if run_dir.exists() and (not run_dir.is_dir() or any(run_dir.iterdir())):
+    """A fresh run needs an empty folder, or none. Its lock and temporary files do not
+    count: a run killed before it wrote its ``spec.yaml`` starts again as it was."""
+    if run_dir.exists() and (not run_dir.is_dir() or any(
+            p.name != lock.NAME and not checkpoint.TEMPORARY.search(p.name)
+            for p in run_dir.iterdir())):
         raise UsageError(f"{run_dir} is not empty: pass --resume to continue its training, "
                          "or choose a new --run-dir")
 
 
-def check_resume(run_dir: Path, spec) -> None:
-    spec_file = run_dir / "spec.yaml"
-    if not spec_file.is_file():
+def check_resumable(run_dir: Path) -> None:
+    if not (run_dir / "spec.yaml").is_file():
         raise UsageError(f"{run_dir}: nothing to resume (no spec.yaml); drop --resume to start a run")
+
+
+def check_resume(run_dir: Path, spec) -> None:
+    check_resumable(run_dir)
+    spec_file = run_dir / "spec.yaml"
     stored = yaml.safe_load(spec_file.read_text()) or {}
     given = yaml.safe_load(spec_lib.dump(spec_lib.relocated(spec, run_dir))) or {}
     if (key := _first_difference(stored, given)) is not None:
@@ -88,9 +129,11 @@ def _first_difference(stored: dict, given: dict) -> str | None:
 
 
 def write_snapshot(run_dir: Path, spec) -> None:
-    """``spec.yaml``: the spec, its file references made relative to the run directory."""
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "spec.yaml").write_text(spec_lib.dump(spec_lib.relocated(spec, run_dir)))
+    """``spec.yaml``, written atomically: the spec, its file references made relative to
+    the run directory."""
+    checkpoint.make_dir(run_dir)
+    text = spec_lib.dump(spec_lib.relocated(spec, run_dir))
+    checkpoint.write_atomic(run_dir / "spec.yaml", text.encode())
 
 
 def run_record(cfg: Config, lr_scale: float, backend: str) -> dict:

@@ -8,6 +8,12 @@ collector (:class:`anima.train.host.HostCollector` on the CPU backend,
 runner owns the learner, the run directory (:mod:`anima.train.rundir`), the
 signals and the sinks.
 
+A run directory has one writer (``train.lock``), and a kill at any moment
+loses at most the decisions since the last checkpoint: one every
+``checkpoint_steps`` decisions or ``checkpoint_seconds`` of wall clock,
+whichever comes first (:mod:`anima.train.rundir` says how a resume recovers).
+A full disk stops the run with one line; the checkpoint before it is intact.
+
 Resume is exact: a checkpoint holds the parameters, the optimizer, the
 normalizer, the learner's PRNG key, the collector's full state (physics,
 targets, random streams, observations in hand, running episodes) and the
@@ -17,7 +23,10 @@ an uninterrupted one.
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import signal
+import sys
 import time
 from pathlib import Path
 from typing import Callable
@@ -29,7 +38,7 @@ from anima import policy as policy_lib
 from anima import spec as spec_lib
 from anima.env import hold_pose_action
 from anima.errors import UsageError
-from anima.ppo import schedule
+from anima.ppo import checkpoint, schedule
 from anima.ppo.learner import Learner
 from anima.train import rundir
 from anima.train.logger import Logger
@@ -38,6 +47,7 @@ from anima.train.tally import Tally, report_row
 
 REPORT_STEPS = 20_000       # decisions between reports (rounded to whole iterations)
 CHECKPOINT_STEPS = 500_000  # decisions between checkpoints (and one at the end)
+CHECKPOINT_SECONDS = 300.0  # ... or wall-clock seconds, whichever comes first
 KEEP = 3                    # checkpoints kept
 
 
@@ -55,31 +65,54 @@ def make_collector(backend: str, spec, nsim: int, seed: int):
 def train(spec, run_dir, *, steps: int | None = None, envs: int | None = None,
           seed: int | None = None, resume: bool = False, stop_at: int | None = None,
           report_steps: int = REPORT_STEPS, checkpoint_steps: int = CHECKPOINT_STEPS,
-          keep: int = KEEP, progress: Callable[[str], None] | None = None,
-          backend: str | None = None) -> dict:
+          checkpoint_seconds: float = CHECKPOINT_SECONDS, keep: int = KEEP,
+          progress: Callable[[str], None] | None = None, backend: str | None = None) -> dict:
     """Train ``spec`` into ``run_dir``; returns {"step", "stopped", "signal", "config", "state"}.
 
     steps, envs, seed override the spec's ``training:`` (which overrides its preset).
     ``stop_at`` stops (with a checkpoint) once that many decisions are done, as an
     interruption would: the test of exact resume uses it. ``backend`` ("cpu" or
-    "mjx") overrides the spec's ``physics.backend``.
+    "mjx") overrides the spec's ``physics.backend``. Notes (what a resume recovered
+    from) go to stderr, one line each.
     """
     progress = progress or (lambda line: print(line, flush=True))
     backend = backend or spec.physics.backend
     run_dir = Path(run_dir)
-    start = rundir.start(run_dir, spec, backend, resume, steps=steps, envs=envs, seed=seed)
-    run = Run(spec, run_dir, start, backend, keep, progress)
+    with rundir.held(run_dir, resume), disk_full_stops(run_dir):
+        start = rundir.start(run_dir, spec, backend, resume, steps=steps, envs=envs, seed=seed,
+                             note=note)
+        run = Run(spec, run_dir, start, backend, keep, progress, resumed=resume)
+        try:
+            return run.loop(stop_at, report_steps, checkpoint_steps, checkpoint_seconds)
+        finally:
+            run.close()
+
+
+def note(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def disk_full_stops(run_dir: Path):
+    """A full disk (or quota) is a UsageError of one line: the run stops, its newest
+    checkpoint intact (a checkpoint write that failed removed its temporary file)."""
     try:
-        return run.loop(stop_at, report_steps, checkpoint_steps)
-    finally:
-        run.close()
+        yield
+    except OSError as err:
+        if err.errno not in (errno.ENOSPC, errno.EDQUOT):
+            raise
+        steps = checkpoint.list_steps(run_dir / "checkpoints")
+        kept = (f"its checkpoint of step {steps[-1]:,} is intact" if steps
+                else "nothing was checkpointed")
+        raise UsageError(f"{err.filename or run_dir}: {err.strerror}: {kept}; free space, then "
+                         "continue with --resume") from None
 
 
 class Run:
     """One training's learner, collector and sinks, from a :class:`rundir.Start`."""
 
     def __init__(self, spec, run_dir: Path, start: rundir.Start, backend: str, keep: int,
-                 progress: Callable[[str], None]):
+                 progress: Callable[[str], None], resumed: bool):
         cfg = self.cfg = start.cfg
         self.spec, self.run_dir, self.keep, self.progress = spec, run_dir, keep, progress
         if backend == "mjx":
@@ -97,8 +130,9 @@ class Run:
         else:
             rundir.write_snapshot(run_dir, spec)
         self.collector.prepare(self.learner, cfg.unroll)
-        self.logger = Logger(run_dir, start.step, progress)
+        self.logger = Logger(run_dir, start.step, resumed, progress, note)
         self.stop = StopFlag()
+        self.saved_at = time.monotonic()  # the wall clock of the last checkpoint
 
     def _restore(self, tree: dict) -> None:
         cfg = self.cfg
@@ -118,7 +152,8 @@ class Run:
         """Decisions at the end of the last iteration."""
         return self.cfg.iterations * self.cfg.buffer_size
 
-    def loop(self, stop_at: int | None, report_steps: int, checkpoint_steps: int) -> dict:
+    def loop(self, stop_at: int | None, report_steps: int, checkpoint_steps: int,
+             checkpoint_seconds: float) -> dict:
         cfg = self.cfg
         report_every = max(1, round(report_steps / cfg.buffer_size))
         ckpt_every = max(1, round(checkpoint_steps / cfg.buffer_size))
@@ -131,7 +166,8 @@ class Run:
                 last = it + 1 == cfg.iterations
                 if (it + 1) % report_every == 0 or last:
                     self.report(lr, time.perf_counter() - wall0)
-                if (it + 1) % ckpt_every == 0 or last:
+                if ((it + 1) % ckpt_every == 0 or last
+                        or time.monotonic() - self.saved_at >= checkpoint_seconds):
                     self.save()
             stopped = self.finish()
         return {"step": self.step, "stopped": stopped, "signal": self.stop.signum,
@@ -159,6 +195,8 @@ class Run:
         self.tally.clear()
 
     def save(self) -> None:
+        """A checkpoint of now, after the reports it counts are on the disk."""
+        self.logger.sync()
         s = self.state
         pol = policy_lib.Policy(self.spec, s.params, s.normalizer, self.cfg.hidden, self.step)
         extra = {"opt_state": s.opt_state, "key": np.asarray(s.key),
@@ -166,6 +204,7 @@ class Run:
                  "stats": self.tally.state(),
                  "run": rundir.run_record(self.cfg, self.lr_scale, self.collector.backend)}
         policy_lib.save(self.run_dir, pol, extra, keep=self.keep)
+        self.saved_at = time.monotonic()
 
     def finish(self) -> bool:
         """After the iterations: checkpoint and say so if the run stopped early; True then."""
