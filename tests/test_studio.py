@@ -46,7 +46,8 @@ def env(tmp_path_factory):
     ws = base / "ws"
     app = create_app(ws)
     make_run(ws / "runs" / "r1")
-    with TestClient(app) as client:
+    # as the page does: a request that changes state carries its Origin
+    with TestClient(app, headers={"origin": "http://testserver"}) as client:
         yield client, ws, outside
 
 

@@ -87,7 +87,7 @@ def env(tmp_path_factory):
     for hidden in ("node_modules/pkg", ".cache", "runs/old"):
         write_character(ws / hidden, "skipped")
     (ws / "runs" / "old" / "checkpoints").mkdir()
-    with TestClient(create_app(ws)) as client:
+    with TestClient(create_app(ws), headers={"origin": "http://testserver"}) as client:
         yield client, ws, outside
 
 

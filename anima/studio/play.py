@@ -19,7 +19,6 @@ A reset, or the end of the episode, ends it.
 
 from __future__ import annotations
 
-import json
 import math
 import threading
 from pathlib import Path
@@ -29,7 +28,9 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
-MAX_MESSAGE = 64 * 1024  # bytes of one incoming message
+from anima.studio.limits import MAX_MESSAGE, Malformed, load_json
+
+MAX_PENDING = 32         # commands waiting for the next control step (a flood is refused)
 PUSH_S = 0.1             # s, how long a push acts: its impulse is force * PUSH_S
 MAX_FORCE = 5000.0       # N, per component
 MAX_VALUE = 1e6          # |target| accepted by "set"
@@ -82,14 +83,16 @@ class BadMessage(ValueError):
 
 
 def parse_message(raw: str | bytes) -> BaseModel:
-    """One incoming message -> its model, or BadMessage with a one-line reason."""
+    """One incoming message -> its model, or BadMessage with a one-line reason. (The
+    server refuses a message over MAX_MESSAGE before reading it; the check here holds
+    under any server.)"""
     size = len(raw.encode() if isinstance(raw, str) else raw)
     if size > MAX_MESSAGE:
         raise BadMessage(f"message too large: {size} bytes (at most {MAX_MESSAGE})")
     try:
-        data = json.loads(raw)
-    except (ValueError, UnicodeDecodeError):
-        raise BadMessage("message is not valid JSON") from None
+        data = load_json(raw)
+    except Malformed as err:
+        raise BadMessage(f"message is {err}") from None
     if not isinstance(data, dict):
         raise BadMessage("message must be a JSON object with a \"type\"")
     if data.get("type") not in TYPES:
@@ -283,8 +286,12 @@ class PlaySession:
                 raise BadMessage(f"label: not a real-time item of this run ({self._known()})")
 
     def submit(self, msg) -> None:
+        """Queue ``msg`` for the next control step; BadMessage when it cannot be taken
+        (or MAX_PENDING commands are waiting already)."""
         self.check(msg)
         with self._lock:
+            if len(self._pending) >= MAX_PENDING:
+                raise BadMessage(f"too many commands waiting ({MAX_PENDING}): wait for the next frame")
             self._pending.append(msg)
 
     def _known(self) -> str:

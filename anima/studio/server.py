@@ -3,28 +3,36 @@
 See docs/studio.md for the API. :func:`create_app` mounts the routes of each
 resource (:mod:`anima.studio.routes`) over one :class:`~anima.studio.state.Studio`
 state, and serves the built page; errors are JSON one-liners
-(:mod:`anima.studio.routes.errors`).
+(:mod:`anima.studio.routes.errors`). Every request and WebSocket passes, in order:
+the frame headers and the Host and Origin rules (:mod:`anima.studio.origin`), the
+token (:mod:`anima.studio.token`), then the bounds on sockets and bodies
+(:mod:`anima.studio.limits`).
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import sys
 from pathlib import Path
 
 from starlette.applications import Starlette
 from starlette.exceptions import HTTPException
+from starlette.middleware import Middleware
 from starlette.responses import FileResponse, HTMLResponse, JSONResponse
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
-from anima.studio.origin import SameOrigin
+from anima.studio.limits import BodyLimit, Limits, SocketLimit
+from anima.studio.origin import FrameDenied, SameOrigin
 from anima.studio.routes import play, poses, presets, reference, runs, specs
 from anima.studio.routes.errors import EXCEPTION_HANDLERS
 from anima.studio.state import Studio, studio_of
+from anima.studio.token import TokenGate
 
 STATIC = Path(__file__).parent / "static"
 RESOURCES = (reference, presets, specs, poses, runs, play)
+SHUTDOWN_WAIT_S = 30.0  # how long the studio, stopping, waits for its trainers to checkpoint
 
 # Served at / when the page is not built (anima/studio/static/ is the Vite build of
 # anima/studio/web/: `make web`).
@@ -73,20 +81,41 @@ async def api_index(request):
                          "routes": routes})
 
 
-def create_app(workspace: Path | str, allowed_hosts=None) -> Starlette:
-    """The studio app over ``workspace``; ``allowed_hosts`` (e.g. 127.0.0.1, localhost):
-    the Host names accepted (None: any)."""
-    studio = Studio.open(workspace)
+def guards(allowed_hosts, token: str | None, limits: Limits) -> list[Middleware]:
+    """The middleware every request and WebSocket passes, outermost first."""
+    sockets = {"/ws/play/": (limits.play_sessions, "play sessions"),
+               "/ws/runs/": (limits.metrics_sockets, "metrics sockets")}
+    return [Middleware(FrameDenied), Middleware(SameOrigin, allowed_hosts=allowed_hosts),
+            Middleware(TokenGate, token=token), Middleware(SocketLimit, limits=sockets),
+            Middleware(BodyLimit, limit=limits.body_bytes)]
+
+
+def stop_trainers(studio: Studio) -> None:
+    """Ask each running trainer to checkpoint and stop (once), and wait for them."""
+    running = studio.runs.running()
+    if running:
+        print(f"anima studio: stopping {len(running)} training(s), each checkpoints after its "
+              f"current iteration: {', '.join(running)}", file=sys.stderr, flush=True)
+        studio.runs.shutdown(SHUTDOWN_WAIT_S)
+
+
+def create_app(workspace: Path | str, allowed_hosts=None, token: str | None = None,
+               limits: Limits | None = None) -> Starlette:
+    """The studio app over ``workspace``. ``allowed_hosts``: the Host names served besides
+    IP addresses (None: any); ``token``: the token every request must present (None:
+    none); ``limits``: the bounds on bodies, sockets and trainers (default :class:`Limits`)."""
+    limits = limits or Limits()
+    studio = Studio.open(workspace, limits)
 
     @contextlib.asynccontextmanager
     async def lifespan(app):
         yield
-        await asyncio.to_thread(studio.runs.shutdown)  # each trainer checkpoints
+        await asyncio.to_thread(stop_trainers, studio)
 
     page = [Route("/", index), Route("/index.html", index), Route("/api", api_index)]
     app = Starlette(routes=[*page, *(r for m in RESOURCES for r in m.routes),
                             Mount("/", StaticPage(), name="static")],
+                    middleware=guards(allowed_hosts, token, limits),
                     lifespan=lifespan, exception_handlers=EXCEPTION_HANDLERS)
-    app.add_middleware(SameOrigin, allowed_hosts=allowed_hosts)
     app.state.studio = studio
     return app

@@ -7,10 +7,11 @@ from pathlib import Path
 
 from starlette.requests import HTTPConnection
 
+from anima.studio.limits import Limits
 from anima.studio.routes.errors import ApiError
 from anima.studio.runs import Runs
 from anima.studio.workspace import (
-    SPEC_SUFFIXES, Workspace, check_name, presets_dir, trained_presets)
+    SPEC_SUFFIXES, PathRefused, Workspace, check_name, presets_dir, trained_presets)
 
 
 @dataclasses.dataclass
@@ -22,13 +23,13 @@ class Studio:
     presets: Path  # the bundled presets, read-only
 
     @classmethod
-    def open(cls, root: Path | str) -> Studio:
+    def open(cls, root: Path | str, limits: Limits) -> Studio:
         """The studio over the workspace at ``root``; the shipped trained presets are
         copied into its ``runs/`` so that a new workspace has policies to play."""
         ws = Workspace(root)
         presets = presets_dir()
         ws.add_trained_presets(presets)
-        return cls(ws, Runs(ws.area("runs")), presets)
+        return cls(ws, Runs(ws.area("runs"), max_running=limits.trainers), presets)
 
     def spec_path(self, rel: str) -> Path:
         """A spec file's path inside ``specs/`` (PathRefused for anything else)."""
@@ -39,10 +40,21 @@ class Studio:
         return self.workspace.resolve("runs", name)
 
     def existing_run_dir(self, name: str) -> Path:
+        """The run ``name``'s directory: 404 when there is none, PathRefused when
+        anything in it is a link leading out of the workspace (its metrics, its
+        checkpoints, its spec are then never read, nor written by a resumed trainer)."""
         d = self.run_dir(name)
         if not d.is_dir():
             raise ApiError(404, f"no run {name!r}")
+        out = self.workspace.link_out(d)
+        if out is not None:
+            raise PathRefused(f"path: runs/{name}/{out} leads outside the workspace "
+                              "(through a symbolic link)")
         return d
+
+    def run_names(self) -> list[str]:
+        """The runs offered: those with nothing in them leading out of the workspace."""
+        return [n for n in self.runs.names() if self.workspace.link_out(self.runs.root / n) is None]
 
     def preset_names(self) -> list[str]:
         return sorted(p.stem for p in self.presets.glob("*.yaml")) if self.presets.is_dir() else []

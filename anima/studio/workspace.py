@@ -152,6 +152,17 @@ class Workspace:
         """Whether ``path``'s real path (symlinks followed) is inside the workspace."""
         return self.root in Path(os.path.realpath(path)).parents
 
+    def link_out(self, folder: Path) -> str | None:
+        """The first entry under ``folder`` (as a path from it) whose real path leaves the
+        workspace (a symbolic link out); None when there is none. Links are not followed
+        while walking, so a link's own target is all that is looked at."""
+        for dirpath, dirnames, filenames in os.walk(folder):
+            for name in sorted(dirnames) + sorted(filenames):
+                path = Path(dirpath) / name
+                if not self.contains(path):
+                    return path.relative_to(folder).as_posix()
+        return None
+
     def relative(self, area: str, path: Path) -> str:
         return path.relative_to(self.area(area).resolve()).as_posix()
 

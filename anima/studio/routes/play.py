@@ -6,28 +6,38 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import time
+from pathlib import Path
 
 from starlette.responses import JSONResponse
 from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
+from anima import spec as spec_lib
 from anima.studio import play as play_lib
 from anima.studio.routes.errors import ApiError
 from anima.studio.routes.reference import model_json
-from anima.studio.state import studio_of
-from anima.studio.workspace import PathRefused
+from anima.studio.state import Studio, studio_of
+from anima.studio.workspace import Invalid, PathRefused
 
 PAUSED_FRAME_S = 0.1     # the frame interval while paused
 SIM_ERROR_PAUSE_S = 1.0  # after a step that raised, before the next try
 MAX_LAG_S = 0.5          # further behind real time than this, the clock starts over
 
 
+def playable_run(studio: Studio, name: str) -> tuple[Path, spec_lib.Spec]:
+    """The run's directory and its spec, read through the workspace (so its plugins and
+    files must lie inside it before anything loads them); 404 without a spec.yaml, 400
+    for a link out of the workspace, 422 for a spec that breaks a rule."""
+    d = studio.run_dir(name)
+    if not (d / "spec.yaml").is_file():
+        raise ApiError(404, f"runs/{name} is not a run directory (no spec.yaml)")
+    studio.existing_run_dir(name)
+    return d, studio.workspace.load_spec_file(d / "spec.yaml")
+
+
 async def play_geoms(request):
     studio = studio_of(request)
-    d = studio.run_dir(request.path_params["run"])
-    if not (d / "spec.yaml").is_file():
-        raise ApiError(404, f"no run {request.path_params['run']!r} with a spec.yaml")
-    spec = studio.workspace.load_spec_file(d / "spec.yaml")
+    _, spec = await asyncio.to_thread(playable_run, studio, request.path_params["run"])
 
     def describe():
         from anima.physics.model import build
@@ -78,16 +88,16 @@ def opening_error(err: Exception) -> str:
     """One line saying why a run cannot be played (a user's mistake: its own message)."""
     from anima.errors import UsageError
 
-    user_mistake = isinstance(err, (PathRefused, UsageError, FileNotFoundError))
+    user_mistake = isinstance(err, (ApiError, Invalid, PathRefused, UsageError, FileNotFoundError))
     msg = str(err) if user_mistake else f"{type(err).__name__}: {err}"
     return msg.splitlines()[0] if msg else "error"
 
 
 async def open_session(socket: WebSocket) -> play_lib.PlaySession | None:
     """A simulation of the socket's run; None (the reason sent, the socket closed) when
-    the run cannot be played."""
+    the run cannot be played (:func:`playable_run`)."""
     try:
-        d = studio_of(socket).run_dir(socket.path_params["run"])
+        d, _ = await asyncio.to_thread(playable_run, studio_of(socket), socket.path_params["run"])
         pol = await asyncio.to_thread(play_lib.policy_for, d)
         return await asyncio.to_thread(play_lib.PlaySession, pol)
     except Exception as err:  # a bad run: say why, then close

@@ -13,7 +13,7 @@ from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from anima.studio.routes.bodies import read_body
 from anima.studio.routes.errors import ApiError
-from anima.studio.runs import MetricsReader, read_rows
+from anima.studio.runs import Busy, MetricsReader, read_rows
 from anima.studio.state import Studio, studio_of
 from anima.studio.workspace import PathRefused
 
@@ -94,8 +94,9 @@ def since_of(query) -> int:
 
 
 async def runs_list(request):
-    runs = studio_of(request).runs
-    return JSONResponse(await asyncio.to_thread(lambda: [runs.info(n) for n in runs.names()]))
+    studio = studio_of(request)
+    return JSONResponse(await asyncio.to_thread(
+        lambda: [studio.runs.info(n) for n in studio.run_names()]))
 
 
 async def run_get(request):
@@ -110,16 +111,22 @@ async def run_start(request):
     studio = studio_of(request)
     req = StartRequest.parse(await read_body(request))
     run_dir = studio.run_dir(req.name)
+    if run_dir.is_dir():  # 400 before anything in it is read: no link in it may lead out
+        studio.existing_run_dir(req.name)
     spec_path = spec_to_train(studio, req, run_dir)
     check_can_start(studio, req, run_dir)
     try:
         out = await asyncio.to_thread(studio.runs.start, req.name, spec_path, req.steps, req.resume)
+    except Busy as err:
+        raise ApiError(429, str(err)) from None
     except RuntimeError as err:
         raise ApiError(409, str(err)) from None
     return JSONResponse(out, status_code=202)
 
 
 async def run_stop(request):
+    """202 while the trainer is running (it has its one SIGINT: asking again sends no
+    other), 409 once it is not."""
     studio = studio_of(request)
     d = studio.existing_run_dir(request.path_params["name"])
     if not studio.runs.stop(d.name):
@@ -161,12 +168,14 @@ async def send_metrics(socket: WebSocket, studio: Studio, name: str, reader: Met
 
 
 async def ws_metrics(socket: WebSocket):
+    """The metrics of an existing run as they are written; anything else is an error
+    frame, then the socket closes (1008)."""
     await socket.accept()
     studio = studio_of(socket)
     try:
-        d = studio.run_dir(socket.path_params["name"])
-        since = int(socket.query_params.get("since", "0"))
-    except (PathRefused, ValueError) as err:
+        d = studio.existing_run_dir(socket.path_params["name"])
+        since = since_of(socket.query_params)
+    except (PathRefused, ApiError) as err:
         await socket.send_json({"type": "error", "error": str(err)})
         await socket.close(code=1008)
         return
