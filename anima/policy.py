@@ -87,7 +87,8 @@ def save(run_dir, pol: Policy, extra: dict | None = None, keep: int = 3) -> Path
     run_dir.mkdir(parents=True, exist_ok=True)
     spec_file = run_dir / "spec.yaml"
     if not spec_file.exists():
-        spec_file.write_text(spec_lib.dump(pol.spec))
+        text = spec_lib.dump(spec_lib.relocated(pol.spec, run_dir))
+        checkpoint.write_atomic(spec_file, text.encode())
     tree = {"step": pol.step, "config": {"hidden": np.asarray(pol.hidden, np.int32)},
             "params": pol.params,
             "normalizer": {"mean": pol.normalizer.mean, "var": pol.normalizer.var,

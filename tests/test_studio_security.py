@@ -556,6 +556,8 @@ def test_push_flood_answered_and_api_responsive(env):
                 answers[m["type"]] += 1
         assert answers["ack"] >= 1
         assert _timed_api(client) < RESPONSIVE_S
+        for _ in range(2):  # the second frame comes from a step begun after the last
+            _until(sock, "frame")  # command was queued: that step applied the queue
         sock.send_json({"type": "pause"})
         assert _until(sock, "ack")["of"] == "pause"
         assert _until(sock, "frame")["paused"] is True

@@ -73,13 +73,20 @@ def spec_to_train(studio: Studio, req: StartRequest, run_dir: Path) -> Path:
 
 
 def check_can_start(studio: Studio, req: StartRequest, run_dir: Path) -> None:
-    """409 unless the run may start: not running, new (or resumed), a checkpoint to resume."""
+    """409 unless the run may start: not running, new (or resumed), a run to resume. The
+    trainer's own rules decide (``anima.train.rundir``): a folder holding only a dead
+    run's lock and temporary files is new; a resumed run killed before its first
+    checkpoint starts over."""
+    from anima.errors import UsageError
+    from anima.train import rundir
+
     if studio.runs.status(req.name) == "running":
         raise ApiError(409, f"run {req.name!r} is already running")
-    if run_dir.exists() and any(run_dir.iterdir()) and not req.resume:
-        raise ApiError(409, f"run {req.name!r} exists (send resume: true to continue it)")
-    if req.resume and not (run_dir / "checkpoints").is_dir():
-        raise ApiError(409, f"run {req.name!r} has no checkpoint to resume from")
+    try:
+        (rundir.check_resumable if req.resume else rundir.check_fresh)(run_dir)
+    except UsageError:
+        raise ApiError(409, f"run {req.name!r} has nothing to resume" if req.resume else
+                       f"run {req.name!r} exists (send resume: true to continue it)") from None
 
 
 def since_of(query) -> int:
