@@ -76,11 +76,13 @@ VIEW_HEIGHT = 1.7  # m: the scenes' camera views frame a character this tall (th
 
 
 def _size_scale(char) -> float:
-    """The camera distance factor for ``char``: smaller characters are filmed closer
-    (down to half the distance); taller ones as the Walker."""
+    """The camera distance factor for ``char``: smaller characters (in height and in
+    length or width) are filmed closer, down to half the distance; larger ones as the
+    Walker."""
     from anima.characters.size import standing
 
-    return float(np.clip(standing(char).height / VIEW_HEIGHT, 0.5, 1.0))
+    stature = standing(char)
+    return float(np.clip(max(stature.height, stature.span) / VIEW_HEIGHT, 0.5, 1.0))
 
 
 def _gl_context(width: int, height: int):

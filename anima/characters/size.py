@@ -18,6 +18,7 @@ from anima.characters import Character
 @dataclasses.dataclass(frozen=True)
 class Stature:
     height: float  # m, the top of the character above the ground
+    span: float  # m, its largest horizontal extent (length or width)
     labels: dict[str, float]  # scalar label -> its value standing still
 
 
@@ -43,6 +44,8 @@ def _measure(char: Character) -> Stature:
     ids = layout.body_ids
     geoms = character_geoms(model, ids)
     top = float(np.max(data.geom_xpos[geoms, 2] + model.geom_rbound[geoms]))
+    lo = np.min(data.geom_xpos[geoms, :2] - model.geom_rbound[geoms, None], axis=0)
+    hi = np.max(data.geom_xpos[geoms, :2] + model.geom_rbound[geoms, None], axis=0)
     frame = _still_frame(data, layout, char)
     values = {}
     for name, lab in labels.REGISTRY.items():
@@ -52,7 +55,7 @@ def _measure(char: Character) -> Stature:
             values[name] = float(np.asarray(lab.fn(frame)).reshape(-1)[0])
         except Exception:  # a plugin label that needs more than a still frame
             continue
-    return Stature(top, values)
+    return Stature(top, float(np.max(hi - lo)), values)
 
 
 def _still_frame(data, layout, char: Character):
