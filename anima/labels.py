@@ -21,6 +21,7 @@ without them is refused in one line (:mod:`anima.characters` lists the roles).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import importlib
 import importlib.util
 import sys
@@ -41,6 +42,7 @@ class Label:
 
 
 REGISTRY: dict[str, Label] = {}
+BUILT_IN: frozenset[str] = frozenset()  # Anima's own labels, set once they are registered
 
 
 class PluginError(ValueError):
@@ -56,6 +58,8 @@ def label(name: str | None = None, *, kind: Kind = "scalar", unit: str = "",
 
     def register(fn: Callable) -> Callable:
         key = name or fn.__name__
+        if key in BUILT_IN:
+            raise ValueError(f"label {key!r} is built in: give the plugin's label another name")
         doc = description if description is not None else (fn.__doc__ or "").strip()
         REGISTRY[key] = Label(key, kind, unit, doc.splitlines()[0] if doc else "", fn,
                               tuple(roles))
@@ -69,26 +73,38 @@ def get(name: str) -> Label:
 
 
 def load_plugins(plugins: Sequence[str], base_dir: Path) -> None:
-    """Import each plugin: a ``.py`` path (relative to ``base_dir``) or a module name."""
+    """Import each plugin: a ``.py`` path (relative to ``base_dir``) or a module name.
+
+    A file is imported once per content: an edited plugin is read again, and one that
+    failed fails again (it is not left half-imported in ``sys.modules``)."""
     for ref in plugins:
         path = (base_dir / ref) if not Path(ref).is_absolute() else Path(ref)
         try:
             if ref.endswith(".py"):
-                if not path.is_file():
-                    raise PluginError(f"no such file {str(path)!r}")
-                mod_name = f"anima_plugin_{path.stem}_{abs(hash(str(path.resolve())))}"
-                if mod_name in sys.modules:
-                    continue
-                spec = importlib.util.spec_from_file_location(mod_name, path)
-                module = importlib.util.module_from_spec(spec)
-                sys.modules[mod_name] = module
-                spec.loader.exec_module(module)
+                _import_file(path)
             else:
                 importlib.import_module(ref)
         except PluginError:
             raise
         except Exception as exc:  # a user's module: report, never a traceback
             raise PluginError(f"could not load {ref!r}: {type(exc).__name__}: {exc}") from exc
+
+
+def _import_file(path: Path) -> None:
+    if not path.is_file():
+        raise PluginError(f"no such file {str(path)!r}")
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    mod_name = f"anima_plugin_{path.stem}_{digest}"
+    if mod_name in sys.modules:
+        return
+    spec = importlib.util.spec_from_file_location(mod_name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[mod_name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[mod_name]
+        raise
 
 
 # --------------------------------------------------------------------------
@@ -299,3 +315,7 @@ _position("LeftHand", "left_hand", "Position of the left hand")
 _position("RightHand", "right_hand", "Position of the right hand")
 _position("LeftFoot", "left_foot", "Position of the left foot")
 _position("RightFoot", "right_foot", "Position of the right foot")
+
+
+BUILT_IN = frozenset(REGISTRY)
+

@@ -31,6 +31,7 @@ from anima.ppo.learner import Config, resolve
 from anima.train import lock
 
 BACKEND_NAMES = {"cpu": "CPU", "mjx": "mjx"}
+PLUGIN_DIR = "plugins"  # where a run keeps copies of its spec's plugin files
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,13 +113,43 @@ def check_resumable(run_dir: Path) -> None:
 
 
 def check_resume(run_dir: Path, spec) -> None:
+    """The given spec is the one the run trained on: its snapshot, plugin files and all."""
     check_resumable(run_dir)
     spec_file = run_dir / "spec.yaml"
+    kept, files = snapshot(spec, run_dir)
     stored = yaml.safe_load(spec_file.read_text()) or {}
-    given = yaml.safe_load(spec_lib.dump(spec_lib.relocated(spec, run_dir))) or {}
+    given = yaml.safe_load(spec_lib.dump(kept)) or {}
     if (key := _first_difference(stored, given)) is not None:
         raise UsageError(f"{spec_file} differs from the given spec in '{key}': resume with the "
                          "spec the run was trained on, or start a new --run-dir")
+    for name, source in files.items():
+        copy = run_dir / name
+        if copy.is_file() and copy.read_bytes() != source.read_bytes():
+            raise UsageError(f"plugin {source} changed since {run_dir} started (the run keeps "
+                             f"the one it trained with in {copy}): resume with that one, or "
+                             "start a new --run-dir")
+
+
+def snapshot(spec, run_dir: Path) -> tuple:
+    """The spec as a run keeps it, so that the run directory alone plays, evaluates and
+    resumes: its poses written inline, its plugin files copied into ``plugins/`` (the
+    second value: name in the run directory -> source file), its character descriptor
+    named relative to the run directory."""
+    files: dict[str, Path] = {}
+    plugins = []
+    for i, ref in enumerate(spec.plugins):
+        if not ref.endswith(".py"):  # a module name: importable wherever the run is used
+            plugins.append(ref)
+            continue
+        source = (Path(spec.base_dir) / ref).resolve()
+        name = f"{PLUGIN_DIR}/{source.name}"
+        if name in files:
+            name = f"{PLUGIN_DIR}/{i}_{source.name}"
+        files[name] = source
+        plugins.append(name)
+    kept = spec_lib.relocated(spec, run_dir).model_copy(
+        update={"plugins": tuple(plugins), "poses_file": None})
+    return kept, files
 
 
 def _first_difference(stored: dict, given: dict) -> str | None:
@@ -129,11 +160,13 @@ def _first_difference(stored: dict, given: dict) -> str | None:
 
 
 def write_snapshot(run_dir: Path, spec) -> None:
-    """``spec.yaml``, written atomically: the spec, its file references made relative to
-    the run directory."""
+    """``spec.yaml`` (:func:`snapshot`) and the plugin files it names, written atomically."""
+    kept, files = snapshot(spec, run_dir)
     checkpoint.make_dir(run_dir)
-    text = spec_lib.dump(spec_lib.relocated(spec, run_dir))
-    checkpoint.write_atomic(run_dir / "spec.yaml", text.encode())
+    for name, source in files.items():
+        checkpoint.make_dir((run_dir / name).parent)
+        checkpoint.write_atomic(run_dir / name, source.read_bytes())
+    checkpoint.write_atomic(run_dir / "spec.yaml", spec_lib.dump(kept).encode())
 
 
 def run_record(cfg: Config, lr_scale: float, backend: str) -> dict:
