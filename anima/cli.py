@@ -36,15 +36,16 @@ def _load_spec(path: str):
 def cmd_labels(args) -> int:
     from anima import labels
 
-    rows = [{"name": l.name, "kind": l.kind, "unit": l.unit, "description": l.description}
-            for l in labels.REGISTRY.values()]
+    rows = [{"name": l.name, "kind": l.kind, "unit": l.unit, "description": l.description,
+             "roles": list(l.roles)} for l in labels.REGISTRY.values()]
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
     width = max(len(r["name"]) for r in rows)
     for r in rows:
         unit = f"[{r['unit']}]" if r["unit"] else ""
-        print(f"{r['name']:<{width}}  {r['kind']:<8}  {unit:<8}  {r['description']}")
+        roles = f" (roles: {', '.join(r['roles'])})" if r["roles"] else ""
+        print(f"{r['name']:<{width}}  {r['kind']:<8}  {unit:<8}  {r['description']}{roles}")
     return 0
 
 

@@ -27,7 +27,9 @@ def test_labels_json_lists_the_registry(capsys):
     for name in ("CoM", "Pelvis", "Head", "LeftHand", "RightHand", "LeftFoot", "RightFoot"):
         assert by_name[name]["kind"] == "position"
     assert by_name["CoMVelX"]["unit"] == "m/s" and by_name["CoMVelX"]["description"]
-    assert set(rows[0]) == {"name", "kind", "unit", "description"}
+    assert set(rows[0]) == {"name", "kind", "unit", "description", "roles"}
+    assert by_name["HeadHeightRelFeet"]["roles"] == ["head", "left_foot", "right_foot"]
+    assert by_name["CoMVelX"]["roles"] == []
 
 
 def test_check_json_follows_the_contract(capsys):
