@@ -1,0 +1,12 @@
+character: humanoid
+realtime_info:
+- label: CoMVelX
+  min: 0.0
+  max: 2.0
+  generation: sweep
+  period_s: 10.0
+  error_reward: {tol_min: 0.04, tol_max: 2.0, priority: 0.4}
+rewards:
+- {label: HeadHeightRelFeet, objective: maximize, tol_min: 0.0, tol_max: 1.6, priority: 0.1}
+symmetry: {thigh: A, shin: A, foot: A, upper_arm: A, lower_arm: A}
+training: {preset: fast, steps: 6000000}
