@@ -131,15 +131,23 @@ def subtree(model: mujoco.MjModel, root: str, field: str) -> tuple[str, ...]:
            and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE,
            field, f"body {root!r} must be a child of the world with one free joint")
     out = []
-    for b in range(rid, model.nbody):
-        up = b
-        while up not in (0, rid):
-            up = model.body_parentid[up]
-        if up == rid:
-            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
-            _check(bool(name), field, f"body {b} under {root!r} has no name: name every body")
-            out.append(name)
+    for b in subtree_ids(model, rid):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
+        _check(bool(name), field, f"body {b} under {root!r} has no name: name every body")
+        out.append(name)
     return tuple(out)
+
+
+def subtree_ids(model: mujoco.MjModel, root: int) -> list[int]:
+    """The ids of body ``root`` and every body under it, in model order."""
+    out = []
+    for b in range(root, model.nbody):
+        up = b
+        while up not in (0, root):
+            up = model.body_parentid[up]
+        if up == root:
+            out.append(b)
+    return out
 
 
 def _check_joint_kinds(model: mujoco.MjModel, bodies: tuple[str, ...]) -> None:

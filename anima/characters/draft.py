@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 
 from anima.characters import MIRROR, mirror_sign
-from anima.characters.descriptor import DescriptorError, compile_mjcf, _Broken
+from anima.characters.descriptor import DescriptorError, _Broken, compile_mjcf, subtree_ids
 
 GRAVITY = 9.81
 KP_PER_NM, KV_PER_NM = 2.0, 0.1  # PD gains per N·m of torque limit
@@ -96,7 +96,7 @@ def draft(mjcf: Path, name: str | None = None) -> Draft:
     mujoco.mj_comPos(model, data)
     notes: list[str] = []
     root = _root(model, mjcf, notes)
-    bodies = _subtree(model, root)
+    bodies = subtree_ids(model, root)
     _refuse_other_joints(model, bodies, mjcf)
     names = {b: mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or "" for b in bodies}
     unnamed = [b for b in bodies if not names[b]]
@@ -119,7 +119,7 @@ def _root(model: mujoco.MjModel, mjcf: Path, notes: list[str]) -> int:
     if not free:
         raise DraftError(f"{mjcf}: no body hangs from the world by a free joint: the "
                          "character's root needs one (<freejoint/>)")
-    root = max(free, key=lambda b: len(_subtree(model, b)))
+    root = max(free, key=lambda b: len(subtree_ids(model, b)))
     others = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in free if b != root]
     if others:
         notes.append(f"root {_name(model, root)!r} (most bodies); left out, with the rest of "
@@ -129,17 +129,6 @@ def _root(model: mujoco.MjModel, mjcf: Path, notes: list[str]) -> int:
 
 def _name(model: mujoco.MjModel, b: int) -> str:
     return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body {b}"
-
-
-def _subtree(model: mujoco.MjModel, root: int) -> list[int]:
-    out = []
-    for b in range(root, model.nbody):
-        up = b
-        while up not in (0, root):
-            up = model.body_parentid[up]
-        if up == root:
-            out.append(b)
-    return out
 
 
 def _refuse_other_joints(model: mujoco.MjModel, bodies: list[int], mjcf: Path) -> None:
@@ -291,7 +280,7 @@ def _torque_limit(model, data, body, hinges, ground, bodies) -> tuple[float, str
                                             * model.actuator_gainprm[a, 0]))
     if from_actuators:
         return round(max(from_actuators), 3), "from the model's actuators (gear x control range)"
-    sub = _subtree(model, body)
+    sub = subtree_ids(model, body)
     carries_ground = any(g in sub for g in ground)
     total = float(model.body_subtreemass[bodies[0]])
     mass = total * 2.0 / max(len(ground), 1) if carries_ground else float(model.body_subtreemass[body])
@@ -347,20 +336,20 @@ def _yaml(name, mjcf, names, root, joints, pairs, roles, ground) -> str:
     lines.append("# limb pairs (left, right), found from the names and confirmed by the")
     lines.append("# mirrored body positions")
     jointed = {j.body for j in joints}
-    pairs = {l: r for l, r in pairs.items() if l in jointed and r in jointed}
-    if pairs:
-        lines.append("pairs:")
-        lines += [f"  {pair_name(names[l])}: [{names[l]}, {names[r]}]" for l, r in pairs.items()]
-    else:
-        lines.append("pairs: {}")
+    lines += _mapping("pairs", {pair_name(names[l]): f"[{names[l]}, {names[r]}]"
+                                for l, r in pairs.items() if l in jointed and r in jointed})
     lines.append("# roles the info labels read; a missing role makes its labels unavailable")
-    if roles:
-        lines.append("roles:")
-        lines += [f"  {r}: {names[b]}" for r, b in roles.items()]
-    else:
-        lines.append("roles: {}")
+    lines += _mapping("roles", {r: names[b] for r, b in roles.items()})
     lines.append("# bodies allowed to touch the ground (any other contact ends an episode)")
     lines.append(f"ground_contacts: [{', '.join(names[b] for b in ground)}]")
     lines.append("poses:")
     lines.append("  stand: {}  # every hinge at 0: the MJCF's reference pose")
     return "\n".join(lines) + "\n"
+
+
+def _mapping(key: str, entries: dict[str, str]) -> list[str]:
+    """``key:`` and one indented line per entry, or ``key: {}`` when there are none."""
+    if not entries:
+        return [f"{key}: {{}}"]
+    return [f"{key}:"] + [f"  {k}: {v}" for k, v in entries.items()]
+
