@@ -27,18 +27,19 @@ ODD_VALUES = [None, True, -1, 0, 1e999, float("nan"), "", "walker", "quadruped",
               [[[]]], {"label": "CoMVelX"}, "x" * 10_000, 10**30]
 
 
-def _paths(value, prefix=()):
+def paths(value, prefix=()):
+    """Every path into a nested mapping/list (tests/test_spec_fuzz.py draws from it too)."""
     yield prefix
     if isinstance(value, dict):
         for k, v in value.items():
-            yield from _paths(v, prefix + (k,))
+            yield from paths(v, prefix + (k,))
     elif isinstance(value, list):
         for i, v in enumerate(value):
-            yield from _paths(v, prefix + (i,))
+            yield from paths(v, prefix + (i,))
 
 
 def mutate(doc, rng: random.Random):
-    path = rng.choice([p for p in _paths(doc) if p])
+    path = rng.choice([p for p in paths(doc) if p])
     parent = doc
     for part in path[:-1]:
         parent = parent[part]

@@ -50,15 +50,18 @@ def test_random_documents_load_or_are_refused_in_one_line(doc):
     load_or_refuse(yaml.safe_dump(doc))
 
 
-def _paths(value, prefix=()):
-    """Every path into a nested mapping/list."""
-    yield prefix
-    if isinstance(value, dict):
-        for k, v in value.items():
-            yield from _paths(v, prefix + (k,))
-    elif isinstance(value, list):
-        for i, v in enumerate(value):
-            yield from _paths(v, prefix + (i,))
+def _benchmark():
+    """benchmarks/spec_fuzz.py, whose ``paths`` walks a document."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "spec_fuzz.py"
+    mod_spec = importlib.util.spec_from_file_location("spec_fuzz", path)
+    module = importlib.util.module_from_spec(mod_spec)
+    mod_spec.loader.exec_module(module)
+    return module
+
+
+paths = _benchmark().paths
 
 
 def _mutated(doc, path, how, new):
@@ -84,7 +87,7 @@ def _mutated(doc, path, how, new):
        documents)
 def test_mutated_presets_load_or_are_refused_in_one_line(preset, data, how, new):
     doc = yaml.safe_load(preset.read_text())
-    path = data.draw(st.sampled_from(list(_paths(doc))))
+    path = data.draw(st.sampled_from(list(paths(doc))))
     load_or_refuse(yaml.safe_dump(_mutated(doc, path, how, new)))
 
 
