@@ -15,6 +15,7 @@ import subprocess
 import sys
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -362,7 +363,9 @@ def _asgi_post(app, receive_chunks, headers=()):
                                               (b"origin", b"http://testserver"), *headers],
              "scheme": "http", "server": ("testserver", 80), "client": ("127.0.0.1", 1),
              "http_version": "1.1", "root_path": "", "asgi": {"version": "3.0"}}
-    asyncio.run(app(scope, receive, send))
+    # A thread of its own: a browser test earlier in the session may hold this thread's loop.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        pool.submit(asyncio.run, app(scope, receive, send)).result()
     body = b"".join(m.get("body", b"") for m in sent if m["type"] == "http.response.body")
     return sent[0]["status"], json.loads(body), read
 
