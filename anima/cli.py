@@ -78,8 +78,32 @@ def cmd_check(args) -> int:
             print(f"  {key}: {item['label']} {item['min']}..{item['max']} {item['generation']}")
     sym = {k: v for k, v in report["symmetry"].items() if v != "none"}
     print(f"  symmetry: {sym or 'none'}")
+    if mirror := report.get("mirror"):
+        print(f"  mirror: augment {'on' if mirror['augment'] else 'off'}, loss weight {mirror['loss']:g}")
     print(f"  locks: {report['locks'] or 'none'}")
+    if fade := report.get("lock_fade"):
+        when = fade["when"]
+        how = (f"from step {fade['start']:,} once {when['term']} is satisfied in "
+               f"{when['satisfied']:.0%} of an iteration's decisions, over {fade['over']:,} steps"
+               if when else f"from step {fade['start']:,}")
+        print(f"  lock fade: strength 1 -> 0 {how}; 0 from step {fade['end']:,} "
+              "(eval, play, render: without locks)")
+    if pert := report.get("perturbations"):
+        print(f"  perturbations (training): {_perturbation_text(pert)}")
     return 0
+
+
+def _perturbation_text(pert: dict) -> str:
+    """The check report's perturbations in one line."""
+    span = lambda r, unit: f"{r[0]:g}{unit}" if r[0] == r[1] else f"{r[0]:g}..{r[1]:g}{unit}"  # noqa: E731
+    parts = []
+    if push := pert.get("push"):
+        parts.append(f"pushes {span(push['force'], ' N')} for {span(push['duration'], ' s')} every "
+                     f"{span(push['interval'], ' s')} on {', '.join(push['bodies'])}")
+    for key, value in (pert.get("randomize") or {}).items():
+        if value is not None:
+            parts.append(f"{key} x{span(value, '')}")
+    return "; ".join(parts)
 
 
 def cmd_bench(args) -> int:
@@ -153,6 +177,16 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number (got {text!r})") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0 (got {text})")
+    return value
+
+
 def _add_holds_argument(p: argparse.ArgumentParser) -> None:
     """``--set LABEL=VALUE``, repeatable: a real-time target held for the whole run."""
     p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
@@ -210,6 +244,17 @@ def _add_eval_command(sub) -> None:
     p.add_argument("--seed", type=_int_in(0, MAX_SEED), default=0,
                    help="the seed of the initial states and targets (default 0): the same seed "
                         "gives the same numbers; another seed checks a result's spread")
+    p.add_argument("--push", type=_nonnegative_float, default=None, metavar="F",
+                   help="robustness: every 2 s push each simulation's root body with F newtons "
+                        "from a random horizontal direction; reports the fall rate under pushes")
+    p.add_argument("--push-duration", type=_positive_float, default=0.1, metavar="S",
+                   help="how long each --push lasts, seconds (default 0.1; whole control steps)")
+    locks = p.add_mutually_exclusive_group()
+    locks.add_argument("--without-locks", dest="without_locks", action="store_true", default=None,
+                       help="evaluate with the spec's locks removed (the default for a run whose "
+                            "locks faded out in training: lock_fade)")
+    locks.add_argument("--with-locks", dest="without_locks", action="store_false", default=None,
+                       help="keep the spec's locks, even for a run whose locks faded out")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_delegate("evaluate"))
 

@@ -37,7 +37,7 @@ import numpy as np
 import mujoco
 
 from anima import labels as labels_lib
-from anima import observations, rewards, symmetry, targets
+from anima import observations, perturb, rewards, symmetry, targets
 from anima.labels import Frame
 from anima.physics.cpu import CpuBackend
 from anima.physics.model import Layout, build
@@ -338,10 +338,13 @@ class Env:
     """``nsim`` simulations of ``spec`` on a physics backend, stepped from the host."""
 
     def __init__(self, spec, nsim: int = 64, seed: int = 0, nthread: int = 0,
-                 record: tuple[str, ...] = (), backend: str = "cpu"):
+                 record: tuple[str, ...] = (), backend: str = "cpu", perturbations=None):
         """``record``: labels measured after every step into ``info["recorded"]``
         (columns :attr:`record_names`, see :func:`tables`). ``backend``: "cpu"
-        (mujoco.batch, ``nthread`` threads) or "mjx" (:mod:`anima.physics.mjx`)."""
+        (mujoco.batch, ``nthread`` threads) or "mjx" (:mod:`anima.physics.mjx`).
+        ``perturbations``: pushes and randomization (a spec's ``perturbations``
+        section, :mod:`anima.perturb`); None, the default, runs the nominal model
+        (training passes the spec's own, ``anima eval --push`` its pushes)."""
         self.spec = spec
         self.nsim = nsim
         self.tables = t = tables(spec, tuple(record))
@@ -356,6 +359,8 @@ class Env:
         self.physics_seconds = 0.0  # time spent in backend.step, for the benchmarks
         self._rng = np.random.default_rng(seed)
         self._seed = seed
+        tab = perturb.table(perturbations, spec.character_desc, self.layout, self.ctrl_dt)
+        self.perturber = None if tab is None else perturb.HostPerturber(tab, nsim, seed)
         self._measure = jax.jit(functools.partial(measure, self.static))
         self._observe = jax.jit(functools.partial(observe, self.static))
         self._begin = jax.jit(functools.partial(begin_episodes, self.static))
@@ -368,6 +373,8 @@ class Env:
 
     def _reset_physics(self, ids: np.ndarray) -> None:
         lay, noise = self.layout, self.tables.reset_noise
+        if self.perturber is not None:  # new scales before the reset computes the state
+            self.perturber.begin(ids, self.backend)
         qpos = np.repeat(lay.qpos0[None], len(ids), 0)
         if noise > 0:
             adr = lay.dof_qpos_adr
@@ -381,6 +388,8 @@ class Env:
             self._seed = self._seed if seed is None else seed
             self._rng = np.random.default_rng(self._seed)
             key = jax.random.PRNGKey(self._seed)
+            if self.perturber is not None:
+                self.perturber.seed(self._seed)
         else:  # no new seed: the random streams carry on
             key = self.state.key
         self._reset_physics(np.arange(self.nsim))
@@ -431,9 +440,13 @@ class Env:
         if self.state is None:
             raise RuntimeError("call reset() before step()")
         full, pd_target, strength = controls(self.static, np.asarray(action, np.float32))
+        if self.perturber is not None:
+            self.perturber.before_step(self.backend)
         start = time.perf_counter()
         diverged = self.backend.step(pd_target, strength)
         self.physics_seconds += time.perf_counter() - start
+        if self.perturber is not None:
+            self.perturber.after_step(self.backend)
         raw = self.backend.raw()
         self.state, out = self._measure(self.state, raw, full)
         terminated = np.asarray(out.terminated) & ~diverged
@@ -462,13 +475,21 @@ class Env:
     def get_state(self) -> dict:
         """Everything the next steps depend on, as numpy arrays (for a checkpoint)."""
         rng = json.dumps(self._rng.bit_generator.state).encode()
-        return {"physics": self.backend.get_state(),
-                "env": {k: np.asarray(v) for k, v in self.state._asdict().items()},
-                "rng": np.frombuffer(rng, np.uint8).copy(),
-                "diverged_resets": self.diverged_resets, "seed": self._seed}
+        out = {"physics": self.backend.get_state(),
+               "env": {k: np.asarray(v) for k, v in self.state._asdict().items()},
+               "rng": np.frombuffer(rng, np.uint8).copy(),
+               "diverged_resets": self.diverged_resets, "seed": self._seed}
+        if self.perturber is not None:
+            out["perturbations"] = self.perturber.get_state()
+        return out
 
     def set_state(self, d: dict) -> None:
         """Continue from :meth:`get_state`'s output, as if never interrupted."""
+        if self.perturber is not None:
+            if "perturbations" not in d:
+                raise ValueError("the state has no perturbations (it was saved without them)")
+            self.perturber.set_state(d["perturbations"])
+            self.perturber.reapply(self.backend)  # the scales, before the state's forward pass
         self.backend.set_state(d["physics"])
         self.state = EnvState(**{k: jnp.asarray(np.asarray(d["env"][k]))
                                  for k in EnvState._fields})

@@ -7,7 +7,10 @@ fixed seed; an episode that ends early (a fall, the episode length) restarts at
 once and is counted. Tracking errors count after :data:`SETTLE_S` into each
 episode. ``--set LABEL=VALUE`` holds a real-time target fixed for the whole
 run (a position's coordinates one at a time: ``LeftHand.z=1.4``); tracking
-errors are then measured against the held value.
+errors are then measured against the held value. ``--push F`` measures robustness:
+every 2 s of each episode the root body gets F newtons for ``--push-duration``
+(0.1 s) from a random horizontal direction, and the fall rate is the one under pushes
+(the spec's own ``perturbations``, a training matter, are never applied here).
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from anima.errors import UsageError
 
 SETTLE_S = 1.0
 SEED = 0
+PUSH_INTERVAL_S = 2.0  # --push: one push every this many seconds
+PUSH_DURATION_S = 0.1  # --push-duration's default
 CONTRACT_KEYS = ("episodes", "mean_episode_seconds", "fall_rate", "tracking", "rewards")
 
 
@@ -94,12 +99,30 @@ def sweep_values(spec, name: str, n: int) -> np.ndarray:
     return np.linspace(lo, hi, n) if n > 1 else np.array([(lo + hi) / 2])
 
 
+def without_locks_default(spec) -> bool:
+    """Whether a run of ``spec`` is evaluated (played, rendered) without its locks when
+    nothing says otherwise: yes when its locks faded out in training (``lock_fade``)."""
+    return spec.lock_fade is not None and bool(spec.locks)
+
+
+def unlocked(spec, without_locks: bool | None = None):
+    """``spec`` as a run's policy is evaluated with: without its locks (and their fade)
+    if ``without_locks`` (None: :func:`without_locks_default`), else as it is."""
+    if without_locks is None:
+        without_locks = without_locks_default(spec)
+    if without_locks and (spec.locks or spec.lock_fade is not None):
+        return spec.model_copy(update={"locks": {}, "lock_fade": None})
+    return spec
+
+
 def make_env(pol, nsim: int, holds: Mapping[str, float] | None = None, seed: int = SEED,
-             record: tuple[str, ...] = ()):
-    """The environment of a loaded policy's spec, holding ``holds`` at every reset."""
+             record: tuple[str, ...] = (), perturbations=None, without_locks: bool | None = None):
+    """The environment of a loaded policy's spec, holding ``holds`` at every reset;
+    ``perturbations`` (pushes, :mod:`anima.perturb`) if given."""
     from anima.env import Env
 
-    env = Env(pol.spec, nsim=nsim, seed=seed, record=record)
+    env = Env(unlocked(pol.spec, without_locks), nsim=nsim, seed=seed, record=record,
+              perturbations=perturbations)
     env.hold_targets(dict(holds or {}))
     return env
 
@@ -108,7 +131,9 @@ def make_env(pol, nsim: int, holds: Mapping[str, float] | None = None, seed: int
 
 def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
              holds: Mapping[str, float] | None = None, settle_s: float = SETTLE_S,
-             seed: int = SEED, progress=None, sweep: str | None = None) -> dict:
+             seed: int = SEED, progress=None, sweep: str | None = None,
+             push: float | None = None, push_duration: float = PUSH_DURATION_S,
+             without_locks: bool | None = None) -> dict:
     """The eval metrics of ``pol`` (a :class:`anima.policy.Policy`), plus details.
 
     ``episodes`` simulations run in parallel for ``seconds`` each; the result has
@@ -122,16 +147,33 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
     ``episodes`` values spread evenly over the trained range; "sweep" then lists
     per value its tracking MAE (of the swept item), falls and episodes, and the
     worst and mean MAE over the values.
+
+    ``push`` (newtons) pushes every simulation's root body every :data:`PUSH_INTERVAL_S`
+    for ``push_duration`` s from a random horizontal direction (the seed's own
+    stream: ``push=0`` gives plain eval's numbers); the fall rate is then the fall
+    rate under pushes, and "push" says the force, duration, interval, body and the
+    pushes applied.
     """
     from anima import metrics
     from anima.episodes import run as run_episodes
+    from anima.perturb import eval_pushes
+
+    if push is not None and not (push >= 0 and np.isfinite(push)):
+        raise UsageError(f"--push: must be a finite force >= 0 N (got {push:g})")
+    if not push_duration > 0:
+        raise UsageError(f"--push-duration: must be > 0 s (got {push_duration:g})")
+    char = pol.spec.character_desc
+    pushes = None if push is None else eval_pushes(char, push, push_duration, PUSH_INTERVAL_S)
 
     holds = dict(holds or {})
     values = None
     if sweep is not None:
         values = sweep_values(pol.spec, sweep, episodes)
         holds[sweep] = values
-    env = make_env(pol, episodes, holds, seed, record=metrics.gait_labels(pol.spec))
+    if without_locks is None:
+        without_locks = without_locks_default(pol.spec)
+    env = make_env(pol, episodes, holds, seed, record=metrics.gait_labels(pol.spec),
+                   perturbations=pushes, without_locks=without_locks)
     spec, dt = pol.spec, env.ctrl_dt
     try:
         out = run_episodes(env, pol.act, seconds, settle_s=settle_s, progress=progress,
@@ -141,6 +183,10 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
         env.close()
     per = out.pop("per_simulation")
     out.update(metrics.summarize(out.pop("episode_rows")))
+    if push is not None:
+        out["push"] = {"force": float(push), "duration": float(push_duration),
+                       "interval": PUSH_INTERVAL_S, "body": char.root,
+                       "pushes": env.perturber.pushes}
     if values is not None:
         item = sweep.split(".")[0]
         k = env.item_labels.index(item)
@@ -156,7 +202,9 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
         holds[sweep] = "sweep"
     out.update(simulations=episodes, seconds=seconds, settle_s=settle_s, seed=seed,
                held={k: (v if isinstance(v, str) else float(v)) for k, v in holds.items()},
-               step=pol.step)
+               step=pol.step,
+               locks=("none" if not pol.spec.locks else "removed" if without_locks else "held"),
+               locks_faded=pol.spec.lock_fade is not None)
     return out
 
 
@@ -173,13 +221,26 @@ def format_table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _locks_line(result: dict) -> str:
+    if result["locks"] == "held":
+        return "  locks                 held, as in training"
+    why = ("they faded out in training; --with-locks keeps them" if result.get("locks_faded")
+           else "--without-locks")
+    return f"  locks                 removed ({why})"
+
+
 def _summary_lines(result: dict) -> list[str]:
+    push = result.get("push")
     return [
         f"policy step {result['step']:,}: {result['simulations']} simulations x "
         f"{result['seconds']:g} s (seed {result['seed']})",
+        *([_locks_line(result)] if result.get("locks", "none") != "none" else []),
+        *([f"  pushes                {push['force']:g} N for {push['duration']:g} s every "
+           f"{push['interval']:g} s on the {push['body']}, random horizontal directions "
+           f"({push['pushes']} pushes)"] if push else []),
         f"  episodes finished     {result['episodes']}",
         f"  mean episode length   {result['mean_episode_seconds']:.2f} s",
-        f"  fall rate             {result['fall_rate']:.1%}",
+        f"  fall rate             {result['fall_rate']:.1%}" + (" under pushes" if push else ""),
     ]
 
 
@@ -198,6 +259,10 @@ def _gait_lines(gait: dict) -> list[str]:
     if gait["phase_offset"] is not None:
         lines.append(f"  touchdown phase       {gait['phase_offset']:.2f} of a stride apart "
                      f"(0.5 alternating, 0 together; {gait['phase_strides']} strides)")
+    if gait.get("steps_counted"):
+        show = lambda x: "n/a" if x is None else f"{x:.1%}"  # noqa: E731
+        lines.append(f"  step asymmetry L/R    time {show(gait['step_time_asymmetry'])}, length "
+                     f"{show(gait['step_length_asymmetry'])} ({gait['steps_counted']} steps)")
     ff = gait["footfalls"]
     if ff["left"]:  # empty when every episode ended within the settling time
         lines.append(f"  footfalls             # on the ground, . in the air, one mark per "
@@ -283,7 +348,9 @@ def cli(args) -> int:
     if args.sweep is not None:
         sweep_values(pol.spec, args.sweep, 1)  # a bad label is a usage error before any work
     result = evaluate(pol, episodes=args.episodes, seconds=args.seconds, holds=holds,
-                      sweep=args.sweep, seed=args.seed)
+                      sweep=args.sweep, seed=args.seed, push=getattr(args, "push", None),
+                      push_duration=getattr(args, "push_duration", PUSH_DURATION_S),
+                      without_locks=getattr(args, "without_locks", None))
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -42,8 +42,10 @@ def _dense_layers(params) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def _dof_ranges(spec) -> tuple[np.ndarray, np.ndarray]:
+    from anima.evaluate import unlocked
     from anima.physics.model import build
 
+    spec = unlocked(spec)  # a run whose locks faded out is deployed without them
     _, lay = build(spec.character_desc, scene=spec.scene.type, scene_options=spec.scene.options,
                    pose_deg=spec.initial_pose, locks=spec.locks, sim_dt=spec.physics.sim_dt)
     return lay.dof_range[:, 0].astype(np.float32), lay.dof_range[:, 1].astype(np.float32)

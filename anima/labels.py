@@ -39,6 +39,10 @@ class Label:
     description: str
     fn: Callable = dataclasses.field(repr=False, compare=False)
     roles: tuple[str, ...] = ()  # the character roles it reads
+    # how the label reads on the mirrored state (y -> -y, left <-> right): "even" (the
+    # same value; a position: the mirrored point), "odd" (the value negated), the name
+    # of its left/right twin, or None (not declared: the spec's `mirror:` refuses it)
+    mirror: str | None = None
 
 
 REGISTRY: dict[str, Label] = {}
@@ -50,9 +54,11 @@ class PluginError(ValueError):
 
 
 def label(name: str | None = None, *, kind: Kind = "scalar", unit: str = "",
-          description: str | None = None, roles: Sequence[str] = ()) -> Callable:
+          description: str | None = None, roles: Sequence[str] = (),
+          mirror: str | None = None) -> Callable:
     """Register the decorated function as the info label ``name`` (default: its name),
-    reading the character roles ``roles``."""
+    reading the character roles ``roles``; ``mirror`` says how it reads on the mirrored
+    state (see :class:`Label`)."""
     if kind not in ("scalar", "position"):
         raise ValueError(f"label kind must be 'scalar' or 'position' (got {kind!r})")
 
@@ -62,7 +68,7 @@ def label(name: str | None = None, *, kind: Kind = "scalar", unit: str = "",
             raise ValueError(f"label {key!r} is built in: give the plugin's label another name")
         doc = description if description is not None else (fn.__doc__ or "").strip()
         REGISTRY[key] = Label(key, kind, unit, doc.splitlines()[0] if doc else "", fn,
-                              tuple(roles))
+                              tuple(roles), mirror)
         return fn
 
     return register
@@ -197,124 +203,124 @@ def _up_axis(quat: "jax.Array") -> "jax.Array":
     return jnp.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
 
 
-@label(unit="m/s", description="Forward (world x) velocity of the centre of mass")
+@label(unit="m/s", description="Forward (world x) velocity of the centre of mass", mirror="even")
 def CoMVelX(f):
     return f.com_vel[:, 0]
 
 
-@label(unit="m/s", description="Lateral (world y) velocity of the centre of mass")
+@label(unit="m/s", description="Lateral (world y) velocity of the centre of mass", mirror="odd")
 def CoMVelY(f):
     return f.com_vel[:, 1]
 
 
-@label(unit="m/s", description="Horizontal speed of the centre of mass")
+@label(unit="m/s", description="Horizontal speed of the centre of mass", mirror="even")
 def CoMSpeed(f):
     return jnp.linalg.norm(f.com_vel[:, :2], axis=-1)
 
 
-@label(unit="m", description="Height of the centre of mass")
+@label(unit="m", description="Height of the centre of mass", mirror="even")
 def CoMHeight(f):
     return f.com[:, 2]
 
 
-@label(unit="m", description="Height of the head", roles=("head",))
+@label(unit="m", description="Height of the head", roles=("head",), mirror="even")
 def HeadHeight(f):
     return f.pos("head")[:, 2]
 
 
 @label(unit="m", description="Height of the head above the mean height of the feet",
-       roles=("head", "left_foot", "right_foot"))
+       roles=("head", "left_foot", "right_foot"), mirror="even")
 def HeadHeightRelFeet(f):
     return f.pos("head")[:, 2] - _feet_mid(f)[:, 2]
 
 
-@label(unit="m", description="Height of the pelvis", roles=("pelvis",))
+@label(unit="m", description="Height of the pelvis", roles=("pelvis",), mirror="even")
 def PelvisHeight(f):
     return f.pos("pelvis")[:, 2]
 
 
-@label(unit="m", description="Height of the left hand", roles=("left_hand",))
+@label(unit="m", description="Height of the left hand", roles=("left_hand",), mirror="RightHandHeight")
 def LeftHandHeight(f):
     return f.pos("left_hand")[:, 2]
 
 
-@label(unit="m", description="Height of the right hand", roles=("right_hand",))
+@label(unit="m", description="Height of the right hand", roles=("right_hand",), mirror="LeftHandHeight")
 def RightHandHeight(f):
     return f.pos("right_hand")[:, 2]
 
 
-@label(unit="m/s", description="Speed of the left hand", roles=("left_hand",))
+@label(unit="m/s", description="Speed of the left hand", roles=("left_hand",), mirror="RightHandSpeed")
 def LeftHandSpeed(f):
     return jnp.linalg.norm(f.linvel[:, f.b("left_hand")], axis=-1)
 
 
-@label(unit="m/s", description="Speed of the right hand", roles=("right_hand",))
+@label(unit="m/s", description="Speed of the right hand", roles=("right_hand",), mirror="LeftHandSpeed")
 def RightHandSpeed(f):
     return jnp.linalg.norm(f.linvel[:, f.b("right_hand")], axis=-1)
 
 
-@label(unit="rad/s", description="Sum over all bodies of the magnitude of the angular velocity")
+@label(unit="rad/s", description="Sum over all bodies of the magnitude of the angular velocity", mirror="even")
 def AngVelSumMag(f):
     return jnp.linalg.norm(f.angvel, axis=-1).sum(-1)
 
 
 @label(unit="rad/s", description="Sum of the angular speeds of both upper arms and forearms",
-       roles=("left_upper_arm", "left_forearm", "right_upper_arm", "right_forearm"))
+       roles=("left_upper_arm", "left_forearm", "right_upper_arm", "right_forearm"), mirror="even")
 def ArmAngVelSumMag(f):
     idx = [f.b(n) for n in ("left_upper_arm", "left_forearm", "right_upper_arm", "right_forearm")]
     return jnp.linalg.norm(f.angvel[:, jnp.array(idx)], axis=-1).sum(-1)
 
 
 @label(unit="m", description="Horizontal distance from the centre of mass to the feet's midpoint",
-       roles=("left_foot", "right_foot"))
+       roles=("left_foot", "right_foot"), mirror="even")
 def CoMHorDistToFeet(f):
     return jnp.linalg.norm((f.com - _feet_mid(f))[:, :2], axis=-1)
 
 
 @label(unit="", description="Cosine of the chest's tilt from vertical (1 upright, 0 lying)",
-       roles=("chest",))
+       roles=("chest",), mirror="even")
 def TorsoUpright(f):
     return _up_axis(f.xquat[:, f.b("chest")])[:, 2]
 
 
-@label(unit="W", description="Sum over joints of |torque x joint velocity|")
+@label(unit="W", description="Sum over joints of |torque x joint velocity|", mirror="even")
 def JointPower(f):
     return jnp.abs(f.torque * f.qd).sum(-1)
 
 
-@label(unit="1/step", description="Root-mean-square change of the normalized action since the last step")
+@label(unit="1/step", description="Root-mean-square change of the normalized action since the last step", mirror="even")
 def ActionRate(f):
     return jnp.sqrt(jnp.mean(jnp.square(f.action - f.prev_action), axis=-1))
 
 
 @label(unit="", description="1 while the left foot touches the ground, else 0",
-       roles=("left_foot",))
+       roles=("left_foot",), mirror="RightFootContact")
 def LeftFootContact(f):
     return f.contact[:, f.b("left_foot")]
 
 
 @label(unit="", description="1 while the right foot touches the ground, else 0",
-       roles=("right_foot",))
+       roles=("right_foot",), mirror="LeftFootContact")
 def RightFootContact(f):
     return f.contact[:, f.b("right_foot")]
 
 
-def _position(name: str, role: str, description: str) -> None:
+def _position(name: str, role: str, description: str, mirror: str = "even") -> None:
     label(name, kind="position", unit="m", description=description,
-          roles=(role,))(lambda f: f.pos(role))
+          roles=(role,), mirror=mirror)(lambda f: f.pos(role))
 
 
-@label(kind="position", unit="m", description="Centre of mass")
+@label(kind="position", unit="m", description="Centre of mass", mirror="even")
 def CoM(f):
     return f.com
 
 
 _position("Pelvis", "pelvis", "Position of the pelvis")
 _position("Head", "head", "Position of the head")
-_position("LeftHand", "left_hand", "Position of the left hand")
-_position("RightHand", "right_hand", "Position of the right hand")
-_position("LeftFoot", "left_foot", "Position of the left foot")
-_position("RightFoot", "right_foot", "Position of the right foot")
+_position("LeftHand", "left_hand", "Position of the left hand", "RightHand")
+_position("RightHand", "right_hand", "Position of the right hand", "LeftHand")
+_position("LeftFoot", "left_foot", "Position of the left foot", "RightFoot")
+_position("RightFoot", "right_foot", "Position of the right foot", "LeftFoot")
 
 
 BUILT_IN = frozenset(REGISTRY)

@@ -25,6 +25,14 @@ takes one episode's trace after the settling time and returns plain numbers;
   alternating run with 59% flight and no double support has a correlation of only
   −0.26, and a phase offset of 0.5.
 - **flight fraction**: the share of steps with neither foot on the ground.
+- **step asymmetry**: a foot's step runs from the other foot's touchdown to its own
+  (two touchdowns of one foot in a row are no step; a touchdown after less than
+  :data:`MIN_AIR_S` in the air is the same contact flickering); its time, and its length: the
+  distance from the other foot to it at its touchdown, along the episode's direction
+  of travel (the feet's midpoint from the first settled step to the last; length is
+  left out of episodes that travel under :data:`MIN_TRAVEL_M`). The asymmetry of
+  each is ``|left mean − right mean| / (mean of the two)`` over every step of the
+  evaluation: 0 for a symmetric gait, 0.2 when one side's steps are 20% longer.
 - **many feet** (a character whose feet have no left/right roles, as a quadruped):
   the contact correlation of every pair of the bodies allowed to touch the ground
   (``contact:<body>`` records), the flight fraction (no foot down) and a footfall
@@ -56,6 +64,8 @@ GAIT_LABELS = ("LeftFootContact", "RightFootContact")
 # claims: antisymmetry calms the arms, locks steady the run)
 MEAN_LABELS = ("ArmAngVelSumMag", "AngVelSumMag", "CoMVelX", "TorsoUpright", "HeadHeightRelFeet")
 PAIR_WINDOW_S = 0.5
+MIN_TRAVEL_M = 0.5
+MIN_AIR_S = 0.05
 FOOTFALL_S = 3.0
 
 
@@ -86,7 +96,7 @@ def mean_labels(spec) -> tuple[str, ...]:
 def gait_labels(spec) -> tuple[str, ...]:
     """The records :func:`episode_metrics` needs for ``spec``'s character and scene."""
     names = list(foot_records(spec)) + list(mean_labels(spec))
-    if spec.scene.type == "stairs":
+    if names[:2] == list(GAIT_LABELS) or spec.scene.type == "stairs":
         names += ["LeftFoot", "RightFoot"]
     if spec.scene.type == "doors":
         names += ["Pelvis"]
@@ -105,6 +115,18 @@ def touchdowns(contact: np.ndarray) -> np.ndarray:
     """Step indices where a 0/1 contact series goes from 0 to 1."""
     c = np.asarray(contact) > 0.5
     return np.flatnonzero(~c[:-1] & c[1:]) + 1
+
+
+def landings(contact: np.ndarray, min_air_steps: int) -> np.ndarray:
+    """Touchdowns that follow at least ``min_air_steps`` steps in the air."""
+    c = np.asarray(contact) > 0.5
+    lifted = np.flatnonzero(c[:-1] & ~c[1:]) + 1  # first step in the air
+    out = []
+    for t in touchdowns(contact):
+        before = lifted[lifted < t]
+        if len(before) and t - before[-1] >= min_air_steps:
+            out.append(t)
+    return np.array(out, int)
 
 
 def lead_counts(left: np.ndarray, right: np.ndarray, window: int) -> tuple[int, int]:
@@ -141,6 +163,38 @@ def phase_offsets(left: np.ndarray, right: np.ndarray) -> np.ndarray:
     return np.asarray(out, float)
 
 
+def steps(left: np.ndarray, right: np.ndarray, feet: np.ndarray, ctrl_dt: float,
+          min_travel: float = MIN_TRAVEL_M) -> dict[str, list[float]]:
+    """Each foot's step times (s) and lengths (m): see the module docstring. ``feet`` is
+    [T, 2, 3], the left and right foot positions. Keys: left_time, right_time,
+    left_length, right_length (lengths empty when the episode travelled too little)."""
+    feet = np.asarray(feet, float)
+    air = max(1, int(round(MIN_AIR_S / ctrl_dt)))
+    events = sorted([(int(t), 0) for t in landings(left, air)]
+                    + [(int(t), 1) for t in landings(right, air)])
+    travel = feet[-1, :, :2].mean(0) - feet[0, :, :2].mean(0) if len(feet) else np.zeros(2)
+    far = np.linalg.norm(travel) >= min_travel
+    heading = travel / np.linalg.norm(travel) if far else None
+    out = {f"{side}_{k}": [] for side in ("left", "right") for k in ("time", "length")}
+    for (t0, f0), (t1, f1) in zip(events, events[1:]):
+        if f0 == f1:
+            continue
+        side = "left" if f1 == 0 else "right"
+        out[f"{side}_time"].append((t1 - t0) * ctrl_dt)
+        if far:
+            out[f"{side}_length"].append(float((feet[t1, f1, :2] - feet[t1, 1 - f1, :2]) @ heading))
+    return out
+
+
+def asymmetry(left: list[float], right: list[float]) -> float | None:
+    """|mean(left) − mean(right)| / their mean; None without a step on each side."""
+    if not left or not right:
+        return None
+    a, b = float(np.mean(left)), float(np.mean(right))
+    scale = 0.5 * (abs(a) + abs(b))
+    return abs(a - b) / scale if scale > 0 else None
+
+
 def steps_climbed(foot_z: np.ndarray, step_height: float, steps: int) -> int:
     """Highest step level reached by the lower foot; foot_z is [T, 2] (left, right)."""
     low = np.min(np.asarray(foot_z, float), axis=1)
@@ -170,8 +224,15 @@ def episode_metrics(trace: Mapping[str, np.ndarray], spec, ctrl_dt: float,
     episode's first step; the gait counts skip the first ``settle_steps``."""
     foot_names = foot_records(spec)
     contacts = {n: np.asarray(trace[n])[settle_steps:] for n in foot_names}
-    out = (_biped_metrics(contacts["LeftFootContact"], contacts["RightFootContact"], ctrl_dt)
-           if foot_names == GAIT_LABELS else _many_feet_metrics(contacts, ctrl_dt))
+    if foot_names == GAIT_LABELS:
+        out = _biped_metrics(contacts["LeftFootContact"], contacts["RightFootContact"], ctrl_dt)
+        if "LeftFoot.x" in trace:  # gait_labels records them
+            feet = np.stack([np.stack([trace[f"{foot}.{c}"] for c in "xyz"], -1)
+                             for foot in ("LeftFoot", "RightFoot")], 1)[settle_steps:]
+            out["steps_taken"] = steps(contacts["LeftFootContact"], contacts["RightFootContact"],
+                                       feet, ctrl_dt)
+    else:
+        out = _many_feet_metrics(contacts, ctrl_dt)
     out["sums"] = {n: float(np.sum(np.asarray(trace[n])[settle_steps:]))
                    for n in mean_labels(spec) if n in trace}
     if spec.scene.type == "stairs":
@@ -263,6 +324,11 @@ def _summarize_biped(episodes: list[dict]) -> dict:
         "phase_strides": strides,
         "flight_fraction": sum(e["flight_steps"] for e in episodes) / steps if steps else 0.0,
     }
+    taken = {k: [x for e in episodes for x in e.get("steps_taken", {}).get(k, [])]
+             for k in ("left_time", "right_time", "left_length", "right_length")}
+    gait["step_time_asymmetry"] = asymmetry(taken["left_time"], taken["right_time"])
+    gait["step_length_asymmetry"] = asymmetry(taken["left_length"], taken["right_length"])
+    gait["steps_counted"] = len(taken["left_time"]) + len(taken["right_time"])
     if "footfalls" in episodes[0]:
         gait["footfalls"] = max((e["footfalls"] for e in episodes), key=lambda f: len(f["left"]))
     return gait

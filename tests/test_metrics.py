@@ -300,3 +300,57 @@ def test_squat_reach_bounds_the_deep_squat():
     assert abs(reach.com_offset(high.x)) < 0.02
     low = reach.solve(offset, 0.44, 6, rng)
     assert abs(reach.com_offset(low.x)) > 0.1
+
+
+# -- step asymmetry ----------------------------------------------------------------------
+
+def _alternating_gait(left_step_s, right_step_s, left_len, right_len, cycles=8, dt=0.025):
+    """Contacts and foot positions of a biped walking along +x: each foot lands, stays
+    down 0.05 s, lifts; the left lands left_len ahead of the right, and so on."""
+    n = int(round(cycles * (left_step_s + right_step_s) / dt)) + 10
+    contact = np.zeros((n, 2))
+    feet = np.zeros((n, 2, 3))
+    feet[:, 0, 1], feet[:, 1, 1] = 0.1, -0.1
+    t, x, side = 2, 0.0, 0
+    while True:
+        step = left_step_s if side == 0 else right_step_s
+        t += int(round(step / dt))
+        if t + 2 >= n:
+            break
+        x += left_len if side == 0 else right_len
+        contact[t:t + 2, side] = 1
+        feet[t:, side, 0] = x
+        side = 1 - side
+    return contact[:, 0], contact[:, 1], feet, dt
+
+
+def test_a_symmetric_gait_has_no_step_asymmetry():
+    left, right, feet, dt = _alternating_gait(0.3, 0.3, 0.6, 0.6)
+    s = metrics.steps(left, right, feet, dt)
+    assert len(s["left_time"]) >= 5 and len(s["right_time"]) >= 5
+    np.testing.assert_allclose(s["left_time"], 0.3)
+    np.testing.assert_allclose(s["left_length"], 0.6)
+    assert metrics.asymmetry(s["left_time"], s["right_time"]) == pytest.approx(0.0)
+    assert metrics.asymmetry(s["left_length"], s["right_length"]) == pytest.approx(0.0)
+
+
+def test_a_limp_reads_as_step_asymmetry():
+    """Left steps 0.4 s and 0.8 m, right 0.2 s and 0.4 m: both asymmetries are 2/3."""
+    left, right, feet, dt = _alternating_gait(0.4, 0.2, 0.8, 0.4)
+    s = metrics.steps(left, right, feet, dt)
+    assert metrics.asymmetry(s["left_time"], s["right_time"]) == pytest.approx(2 / 3, abs=0.02)
+    assert metrics.asymmetry(s["left_length"], s["right_length"]) == pytest.approx(2 / 3, abs=0.02)
+
+
+def test_a_flickering_contact_is_not_a_step_and_standing_still_has_no_length():
+    left, right, feet, dt = _alternating_gait(0.3, 0.3, 0.6, 0.6)
+    flicker = left.copy()
+    down = np.flatnonzero(flicker > 0.5)
+    flicker[down[0] + 2] = 0  # one step in the air, then down again
+    flicker[down[0] + 3] = 1
+    assert len(metrics.steps(flicker, right, feet, dt)["left_time"]) == len(
+        metrics.steps(left, right, feet, dt)["left_time"])
+    still = np.repeat(feet[:1], len(feet), 0)
+    s = metrics.steps(left, right, still, dt)
+    assert s["left_time"] and not s["left_length"]
+    assert metrics.asymmetry([], [1.0]) is None

@@ -8,8 +8,8 @@ array code that gathers what it needs using the :class:`~anima.physics.model.Lay
 Backends: :class:`anima.physics.cpu.CpuBackend` (``mujoco.batch``, float64) and
 :class:`anima.physics.mjx.MjxBackend` (MJX, float32, on JAX's default device).
 The protocol is everything the layers above need: stepping, resets, the state
-arrays, a checkpointable state, external forces (pushes) and one simulation as
-an ``MjData`` to render.
+arrays, a checkpointable state, external forces (pushes), per-simulation
+parameter scales (randomization) and one simulation as an ``MjData`` to render.
 """
 
 from __future__ import annotations
@@ -65,6 +65,23 @@ class Backend(Protocol):
     def apply_force(self, ids: np.ndarray, body: int, force: np.ndarray) -> None:
         """Hold ``force`` (3 numbers, N, world frame) on ``body`` (a model body id) of
         simulations ``ids`` until it is changed or they are reset."""
+        ...
+
+    def set_scales(self, ids: np.ndarray, mass: np.ndarray | None = None,
+                   friction: np.ndarray | None = None, motor: np.ndarray | None = None) -> None:
+        """Scale simulations ``ids``' parameters relative to the model's own (domain
+        randomization): ``mass`` (n, nbody) each body's mass and inertia, ``friction``
+        (n,) every geom's friction, ``motor`` (n, njoint) each joint's torque limit;
+        None leaves one as it is. Held across resets until changed; not part of
+        :meth:`get_state` (the caller re-applies them after :meth:`set_state`)."""
+        ...
+
+    def set_lock_strength(self, strength: float) -> None:
+        """Every lock (:func:`anima.physics.model.build`'s equalities) at ``strength`` in
+        [0, 1], in every simulation, until changed: 1 holds as built, 0 is no lock at all
+        (the equalities inactive), in between a partial hold
+        (:func:`anima.physics.model.lock_solimp`). Not part of :meth:`get_state` but for
+        which locks are active: the caller sets it again after :meth:`set_state`."""
         ...
 
     def get_state(self) -> Any:

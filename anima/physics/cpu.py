@@ -18,7 +18,7 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from anima.physics import RawState
-from anima.physics.model import Layout
+from anima.physics.model import Layout, lock_equalities, lock_solimp
 
 STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL.value
 STAGE_NONE = mujoco.mjtStage.mjSTAGE_NONE.value
@@ -69,6 +69,8 @@ class CpuBackend:
         self._dof_joint = np.asarray(layout.dof_joint)
         self._dof_limit = np.asarray(layout.torque_limit, float)[self._dof_joint]  # (ndof,)
         self._strength_dof = np.empty((self.nsim, act.size))
+        self._limit = self._dof_limit  # (ndof,) or, once set_scales scales them, (nsim, ndof)
+        self._scaled: dict[str, np.ndarray] = {}  # model fields given per-simulation values
         self._warn_seen = self._warnings()
         self.reset(np.arange(self.nsim), np.broadcast_to(layout.qpos0, (self.nsim, layout.nq)),
                    np.broadcast_to(layout.qvel0, (self.nsim, layout.nv)))
@@ -118,7 +120,7 @@ class CpuBackend:
         self._ctrl[:, self._act] = targets
         s = self._strength_dof
         np.take(np.clip(strength, 0.0, 1.0), self._dof_joint, axis=1, out=s)
-        s *= self._dof_limit
+        s *= self._limit
         fr = self._forcerange
         fr[:, self._act, 1] = s
         np.negative(s, out=s)
@@ -140,6 +142,55 @@ class CpuBackend:
         """Hold ``force`` (N, world frame, at the body's centre of mass) on ``body`` of
         simulations ``ids`` until it is changed or the simulation is reset."""
         self._xfrc[np.asarray(ids), int(body), :3] = np.asarray(force, dtype=float)
+
+    def set_scales(self, ids, mass=None, friction=None, motor=None) -> None:
+        """Scale simulations ``ids``' physical parameters relative to the model's own:
+        ``mass`` (n, nbody) each body's mass and inertia, ``friction`` (n,) every geom's
+        friction coefficients, ``motor`` (n, njoint) each joint's torque limit (the
+        forcerange ``step`` writes). None leaves a parameter as it is. Held across resets
+        until changed; not part of :meth:`get_state` (the caller re-applies them: Env
+        does). The per-simulation values are ``Batch.expand``'s; after new masses
+        ``Batch.set_const`` recomputes the constants derived from them (subtree masses,
+        the inverse weights) for those simulations."""
+        ids = np.asarray(ids, dtype=np.int64).reshape(-1)
+        if ids.size == 0:
+            return
+        m, b = self.model, self.batch
+        if mass is not None:
+            mass = np.asarray(mass, float).reshape(ids.size, m.nbody)
+            for name in ("body_mass", "body_inertia"):
+                if name not in self._scaled:
+                    self._scaled[name] = b.expand(name)
+            self._scaled["body_mass"][ids] = m.body_mass * mass
+            self._scaled["body_inertia"][ids] = m.body_inertia * mass[:, :, None]
+            b.set_const(ids)
+        if friction is not None:
+            friction = np.asarray(friction, float).reshape(ids.size)
+            if "geom_friction" not in self._scaled:
+                self._scaled["geom_friction"] = b.expand("geom_friction")
+            self._scaled["geom_friction"][ids] = m.geom_friction * friction[:, None, None]
+        if motor is not None:
+            motor = np.asarray(motor, float).reshape(ids.size, self.layout.torque_limit.size)
+            if self._limit.ndim == 1:
+                self._limit = np.repeat(self._dof_limit[None], self.nsim, 0)
+            self._limit[ids] = self._dof_limit * motor[:, self._dof_joint]
+
+    def set_lock_strength(self, strength: float) -> None:
+        """Every lock at ``strength`` in [0, 1] in every simulation: 1 holds as built, 0 is
+        no lock (its equalities inactive, across resets too), in between a partial hold
+        (:func:`anima.physics.model.lock_solimp`). The solimp is a model field, not part of
+        :meth:`get_state` (the caller sets the strength again after :meth:`set_state`);
+        whether a lock is active is (MuJoCo's eq_active)."""
+        eqs = lock_equalities(self.layout)
+        self.lock_strength = s = float(np.clip(strength, 0.0, 1.0))
+        if eqs.size == 0:
+            return
+        b = self.batch
+        if not hasattr(self, "_lock_fields"):  # per-simulation copies, made on first use
+            self._lock_fields = {n: b.expand(n) for n in ("eq_solimp", "eq_active0")}
+        self._lock_fields["eq_solimp"][:, eqs] = lock_solimp(s)
+        self._lock_fields["eq_active0"][:, eqs] = s > 0
+        b.bind("eq_active")[:, eqs] = float(s > 0)
 
     def get_state(self) -> np.ndarray:
         """Every simulation's full integration state (MuJoCo's mjSTATE_INTEGRATION:

@@ -53,7 +53,7 @@ import numpy as np
 
 from anima.physics import RawState
 from anima.physics.cpu import QPOS_MAX, QVEL_MAX
-from anima.physics.model import Layout
+from anima.physics.model import LOCK_FADE_WIDTH, LOCK_SOLIMP, Layout, lock_equalities
 
 CONTACT_EPS = 1e-6  # m; float32 rounding of a geom resting exactly on another
 
@@ -155,6 +155,12 @@ class Physics:
                                       jnp.float32)
         # in_axes of the model: shared, but for each simulation's torque limits
         self._axes = jax.tree.map(lambda _: None, self.mx).tree_replace({"actuator_forcerange": 0})
+        # [nbody, nbody] 1 where the column's body is in the row's subtree (subtree masses)
+        parent = np.asarray(m.body_parentid)
+        sub = np.eye(m.nbody, dtype=np.float32)
+        for body in range(m.nbody - 1, 0, -1):  # children come after their parents
+            sub[parent[body]] += sub[body]
+        self._subtree = jnp.asarray(sub)
         self._template = mjx.make_data(self.mx)
         integ = mujoco.mjtIntegrator
         self._implicit = m.opt.integrator == integ.mjINT_IMPLICITFAST
@@ -214,9 +220,38 @@ class Physics:
         d = jax.tree.map(lambda x: jnp.broadcast_to(x, (n,) + x.shape), self._template)
         return d.replace(qpos=jnp.asarray(qpos, d.qpos.dtype), qvel=jnp.asarray(qvel, d.qvel.dtype))
 
-    def _forward_all(self, d):
+    def _forward_all(self, d, params=None):
         one = lambda m, d: self._contact_sensors(self._derived(m, d))  # noqa: E731
-        return jax.vmap(one, in_axes=(None, 0))(self.mx, d)
+        if not _fields(params):
+            return jax.vmap(one, in_axes=(None, 0))(self.mx, d)
+        m, axes = self._batched(params)
+        return jax.vmap(one, in_axes=(axes, 0))(m, d)
+
+    def _batched(self, params, extra=None):
+        """The model with ``params``' per-simulation fields (and ``extra``'s), and the
+        matching ``in_axes`` (0 for those, None for the shared rest)."""
+        fields = {**_fields(params), **(extra or {})}
+        shared = jax.tree.map(lambda _: None, self.mx)
+        return self.mx.tree_replace(fields), shared.tree_replace({k: 0 for k in fields})
+
+    def scales(self, mass=None, friction=None, motor=None) -> dict:
+        """Per-simulation parameters (traceable) from scales of the model's own values, as
+        :meth:`anima.physics.cpu.CpuBackend.set_scales` takes them: ``mass`` [B, nbody]
+        (masses, inertias and the subtree masses that follow), ``friction`` [B] (every
+        geom's), ``motor`` [B, njoint] (torque limits). The dict goes to :meth:`reset`
+        and :meth:`step` as ``params``; an empty one is the nominal model."""
+        mx, out = self.mx, {}
+        if mass is not None:
+            mass = jnp.asarray(mass, mx.body_mass.dtype)
+            out["body_mass"] = mx.body_mass * mass
+            out["body_inertia"] = mx.body_inertia * mass[..., None]
+            out["body_subtreemass"] = out["body_mass"] @ self._subtree.T
+        if friction is not None:
+            friction = jnp.asarray(friction, mx.geom_friction.dtype)
+            out["geom_friction"] = mx.geom_friction * friction[:, None, None]
+        if motor is not None:
+            out["motor"] = jnp.asarray(motor, jnp.float32)
+        return out
 
     # -- the interface ------------------------------------------------------------
 
@@ -226,33 +261,56 @@ class Physics:
         lay = self.layout
         return self._fresh(jnp.zeros((nsim, lay.nq), jnp.float32), jnp.zeros((nsim, lay.nv), jnp.float32))
 
-    def reset(self, d, mask, qpos, qvel):
+    def reset(self, d, mask, qpos, qvel, params=None):
         """Rows where ``mask`` [B] restart from (qpos, qvel) [B, nq], [B, nv] (other rows'
-        values ignored) with time 0, zero controls, no warm start; derived fields
-        recomputed. A batch without resets costs nothing."""
+        values ignored) with time 0, zero controls, no warm start, no applied forces;
+        derived fields recomputed (with ``params``, :meth:`scales`' per-simulation
+        parameters). A batch without resets costs nothing."""
         def do(d):
             fresh = self._fresh(qpos, qvel)
             pick = lambda a, b: jnp.where(mask.reshape((-1,) + (1,) * (a.ndim - 1)), a, b)  # noqa: E731
-            return self._forward_all(jax.tree.map(pick, fresh, d))
+            return self._forward_all(jax.tree.map(pick, fresh, d), params)
         return jax.lax.cond(jnp.any(mask), do, lambda d: d, d)
 
-    def step(self, d, targets, strength):
-        """One control step: PD targets [B, ND] rad, strengths [B, NJ] in [0, 1].
+    def step(self, d, targets, strength, params=None, lock=None):
+        """One control step: PD targets [B, ND] rad, strengths [B, NJ] in [0, 1]; with
+        ``params``, :meth:`scales`' per-simulation parameters; with ``lock`` (a scalar
+        in [0, 1], traceable), every lock at that strength (:meth:`with_lock`).
         Returns (data, diverged [B] bool)."""
         n = targets.shape[0]
         ctrl = d.ctrl.at[:, self._act].set(jnp.asarray(targets, d.ctrl.dtype))
         s = jnp.clip(jnp.asarray(strength, jnp.float32), 0.0, 1.0)[:, self._dof_joint] * self._dof_limit
+        if params and "motor" in params:
+            s = s * params["motor"][:, self._dof_joint]
         fr = jnp.broadcast_to(self.mx.actuator_forcerange, (n,) + self.mx.actuator_forcerange.shape)
         fr = fr.at[:, self._act, 0].set(-s).at[:, self._act, 1].set(s)
-        m = self.mx.tree_replace({"actuator_forcerange": fr})
+        m, axes = self._batched(params, {"actuator_forcerange": fr})
+        if lock is not None:
+            m, d = self.with_lock(m, d, lock)
 
         def one(m, d):
             d = jax.lax.fori_loop(0, self.substeps, lambda _, d: self._substep(m, d), d)
             return self._contact_sensors(d)
 
-        d = jax.vmap(one, in_axes=(self._axes, 0))(m, d.replace(ctrl=ctrl))
+        d = jax.vmap(one, in_axes=(axes, 0))(m, d.replace(ctrl=ctrl))
         ok = (jnp.abs(d.qpos).max(-1) <= QPOS_MAX) & (jnp.abs(d.qvel).max(-1) <= QVEL_MAX)
         return d, ~ok  # NaN compares false: diverged
+
+    def with_lock(self, m, d, lock):
+        """(model, data) with every lock equality at strength ``lock`` (a scalar in [0, 1]):
+        the CPU backend's ``set_lock_strength`` (:func:`anima.physics.model.lock_solimp`),
+        traceable: the solimp of the shared model, and eq_active (off at 0) of every row."""
+        eqs = lock_equalities(self.layout)
+        if eqs.size == 0:
+            return m, d
+        solimp = jnp.asarray(m.eq_solimp)
+        lock = jnp.clip(jnp.asarray(lock, solimp.dtype), 0.0, 1.0)
+        dmax = LOCK_SOLIMP[1]
+        faded = jnp.stack([jnp.maximum(lock * dmax, mujoco.mjMINIMP)] + [
+            jnp.asarray(v, solimp.dtype) for v in (dmax, LOCK_FADE_WIDTH, *LOCK_SOLIMP[3:])])
+        row = jnp.where(lock >= 1.0, jnp.asarray(LOCK_SOLIMP, solimp.dtype), faded)
+        m = m.tree_replace({"eq_solimp": solimp.at[eqs].set(row)})
+        return m, d.replace(eq_active=d.eq_active.at[:, eqs].set(lock > 0))
 
     @staticmethod
     def raw(d) -> RawState:
@@ -260,6 +318,11 @@ class Physics:
         return RawState(qpos=d.qpos, qvel=d.qvel, xpos=d.xpos, xquat=d.xquat, xipos=d.xipos,
                         cvel=d.cvel, subtree_com=d.subtree_com, sensordata=d.sensordata,
                         actuator_force=d.actuator_force, time=d.time)
+
+
+def _fields(params) -> dict:
+    """The model fields of :meth:`Physics.scales`' parameters (all but the torque scales)."""
+    return {k: v for k, v in (params or {}).items() if k != "motor"}
 
 
 def tree_arrays(tree) -> dict[str, np.ndarray]:
@@ -310,6 +373,8 @@ class MjxBackend:
         probe = (jnp.zeros((self.nsim, nd), jnp.float32), jnp.ones((self.nsim, nj), jnp.float32))
         self.data = _settle_dtypes(p.blank(self.nsim), lambda d: p.step(d, *probe)[0])
         self._raw = None
+        self._scales: dict[str, np.ndarray] = {}  # set_scales' scales, full (nsim, ...) arrays
+        self._params: dict = {}  # their per-simulation model fields (Physics.scales)
         self.reset(np.arange(self.nsim), np.broadcast_to(layout.qpos0, (self.nsim, layout.nq)),
                    np.broadcast_to(layout.qvel0, (self.nsim, layout.nv)))
 
@@ -326,7 +391,7 @@ class MjxBackend:
         full_v = np.zeros((self.nsim, lay.nv), np.float32)
         full_q[ids] = np.asarray(qpos, float).reshape(ids.size, lay.nq)
         full_v[ids] = np.asarray(qvel, float).reshape(ids.size, lay.nv)
-        self.data = self._reset(self.data, mask, full_q, full_v)
+        self.data = self._reset(self.data, mask, full_q, full_v, self._params)
         self._raw = None
 
     def step(self, targets, strength) -> np.ndarray:
@@ -337,7 +402,8 @@ class MjxBackend:
             raise ValueError(f"targets must have shape {(self.nsim, nd)}, got {targets.shape}")
         if strength.shape != (self.nsim, nj):
             raise ValueError(f"strength must have shape {(self.nsim, nj)}, got {strength.shape}")
-        self.data, diverged = self._step(self.data, targets, strength)
+        self.data, diverged = self._step(self.data, targets, strength, self._params,
+                                         getattr(self, "_lock", None))
         self._raw = None
         return np.asarray(diverged)
 
@@ -348,6 +414,34 @@ class MjxBackend:
         xfrc[np.asarray(ids), int(body), :3] = np.asarray(force, np.float32)
         xfrc = jax.device_put(jnp.asarray(xfrc, self.data.xfrc_applied.dtype), jax.devices()[0])
         self.data = self.data.replace(xfrc_applied=xfrc)
+
+    def set_scales(self, ids, mass=None, friction=None, motor=None) -> None:
+        """Scale simulations ``ids``' parameters as the CPU backend's ``set_scales``: the
+        batched model fields of :meth:`Physics.scales`, vmapped with ``in_axes`` 0."""
+        ids = np.asarray(ids, dtype=np.int64).reshape(-1)
+        if ids.size == 0:
+            return
+        m = self.model
+        shapes = {"mass": (m.nbody,), "friction": (), "motor": (len(self.layout.torque_limit),)}
+        for name, value in (("mass", mass), ("friction", friction), ("motor", motor)):
+            if value is None:
+                continue
+            full = self._scales.setdefault(name, np.ones((self.nsim,) + shapes[name]))
+            full[ids] = np.asarray(value, float).reshape((ids.size,) + shapes[name])
+        self._params = self.physics.scales(**{k: jnp.asarray(v, jnp.float32)
+                                              for k, v in self._scales.items()})
+
+    def set_lock_strength(self, strength: float) -> None:
+        """Every lock at ``strength`` in [0, 1] (the CPU backend's): applied at each step
+        (:meth:`Physics.with_lock`); not part of :meth:`get_state` but for eq_active (the
+        caller sets the strength again after :meth:`set_state`)."""
+        self.lock_strength = float(np.clip(strength, 0.0, 1.0))
+        self._lock = jnp.float32(self.lock_strength)
+        eqs = lock_equalities(self.layout)
+        if eqs.size:
+            self.data = self.data.replace(
+                eq_active=self.data.eq_active.at[:, eqs].set(self.lock_strength > 0))
+            self._raw = None
 
     def get_state(self) -> dict[str, np.ndarray]:
         """Every field of the batched ``mjx.Data`` (numpy, in leaf order)."""

@@ -48,6 +48,32 @@ PHANTOM_PREFIX = "phantom_"
 # translation lock 3 mm; at rest, under 0.01°.
 LOCK_DAMPRATIO = 0.5
 LOCK_SOLIMP = [0.9999, 0.9999, 0.001, 0.5, 2.0]
+# A lock of strength s in (0, 1) (a fading lock, anima.train.fade) keeps the reference
+# above (solref, and solimp's dmax, from which MuJoCo derives the reference's stiffness
+# and damping) and lowers the impedance to d = s·0.9999 (solimp's dmin, with a width no
+# violation reaches, so d stays there): MuJoCo's constraint then gives the acceleration
+# (1 - d)·a_free + d·a_ref along the lock, the free motion blended with the locked one.
+# Held still under a steady load, the body yields about (1 - d)/d² times as far as a
+# full lock lets it (a spring whose stiffness falls roughly as s²/(1 - s)). At s = 1 the
+# solimp is LOCK_SOLIMP exactly (the lock as built); at s = 0 the lock's equalities are
+# inactive (MuJoCo's eq_active): no lock at all.
+LOCK_FADE_WIDTH = 1e6  # m or rad: solimp width of a fading lock (dmin throughout)
+
+
+def lock_solimp(strength: float) -> np.ndarray:
+    """(5,) the solimp of every lock equality at ``strength`` in [0, 1] (see above)."""
+    s = float(np.clip(strength, 0.0, 1.0))
+    if s >= 1.0:
+        return np.array(LOCK_SOLIMP, float)
+    dmax = LOCK_SOLIMP[1]
+    return np.array([max(s * dmax, mujoco.mjMINIMP), dmax, LOCK_FADE_WIDTH,
+                     LOCK_SOLIMP[3], LOCK_SOLIMP[4]], float)
+
+
+def lock_equalities(layout: "Layout") -> np.ndarray:
+    """(n,) int, the ids of every lock equality of the model ``layout`` describes."""
+    ids = sorted({int(e) for eqs in layout.equality_ids.values() for e in eqs})
+    return np.array(ids, np.int32)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

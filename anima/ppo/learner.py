@@ -160,15 +160,18 @@ def advantages(values, data: Rollout, gamma: float, lam: float):
 class Learner:
     """The jitted functions for one Config and one (obs_dim, action_dim)."""
 
-    def __init__(self, cfg: Config, obs_dim: int, action_dim: int):
-        self.cfg = cfg
+    def __init__(self, cfg: Config, obs_dim: int, action_dim: int,
+                 mirror: losses.Mirror | None = None):
+        """``mirror``: the task's mirror symmetry, used as it says (:class:`losses.Mirror`)."""
+        self.cfg, self.mirror = cfg, mirror
         self.obs_dim, self.action_dim = obs_dim, action_dim
         self.init_params, self.policy_apply, self.value_apply = networks.make(
             obs_dim, action_dim, cfg.hidden)
         self.tx = optimizer()
         self.loss = functools.partial(
             losses.ppo_loss, policy_apply=self.policy_apply, value_apply=self.value_apply,
-            clip_epsilon=cfg.clip_epsilon, entropy_coef=cfg.entropy_coef, value_coef=VALUE_COEF)
+            clip_epsilon=cfg.clip_epsilon, entropy_coef=cfg.entropy_coef, value_coef=VALUE_COEF,
+            mirror=mirror)
         self.act = jax.jit(self.sample_action)
         self.value = jax.jit(self.state_value)
         self.update = jax.jit(self._update)
@@ -255,5 +258,8 @@ class Learner:
         metrics["value_estimate"] = jnp.sum(value * mask) / jnp.maximum(mask.sum(), 1.0)
         metrics["explained_variance"] = losses.explained_variance(value, target, mask)
         if cfg.normalize:
-            norm = networks.normalizer_update(norm, flat(data.obs))
+            seen = flat(data.obs)
+            if self.mirror is not None and self.mirror.augment:  # it trained on both
+                seen = jnp.concatenate([seen, self.mirror.obs(seen)], 0)
+            norm = networks.normalizer_update(norm, seen)
         return TrainingState(params, opt_state, norm, key), metrics

@@ -12,6 +12,8 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+import numpy as np
+
 from anima.ppo import networks
 
 LOG_2PI = jnp.log(2.0 * jnp.pi)
@@ -27,6 +29,37 @@ class Batch(NamedTuple):
     advantage: jax.Array   # float32 [N] GAE advantages
     target: jax.Array      # float32 [N] value targets (advantage + value)
     mask: jax.Array        # float32 [N] 0 for transitions never to be trained on (diverged)
+
+
+class Mirror(NamedTuple):
+    """A task's mirror symmetry and how the learner uses it (RSL-RL's two ways).
+
+    The mirrors of observations and actions are signed permutations,
+    ``x -> x[..., index] * sign``. ``augment`` adds the mirror image of every
+    minibatch to it; ``loss_weight`` weighs the mirror loss on the policy mean.
+    """
+
+    obs_index: np.ndarray   # int32 [O]
+    obs_sign: np.ndarray    # float32 [O]
+    act_index: np.ndarray   # int32 [A]
+    act_sign: np.ndarray    # float32 [A]
+    augment: bool = False
+    loss_weight: float = 0.0
+
+    def obs(self, x):
+        return x[..., self.obs_index] * self.obs_sign
+
+    def action(self, a):
+        return a[..., self.act_index] * self.act_sign
+
+
+def mirrored(batch: Batch, mirror: Mirror) -> Batch:
+    """``batch`` followed by its mirror image (twice the transitions). A mirrored
+    transition keeps its original's log-probability, value, advantage and target: the
+    mirrored acting policy gives the mirrored action the same probability, and the
+    mirrored state of a mirror-symmetric task the same returns."""
+    image = batch._replace(obs=mirror.obs(batch.obs), action=mirror.action(batch.action))
+    return jax.tree.map(lambda a, b: jnp.concatenate([a, b], 0), batch, image)
 
 
 def gaussian_logp(mean, log_std, action):
@@ -70,11 +103,17 @@ def gae(reward, value, next_value, terminated, done, gamma: float, lam: float):
 
 def ppo_loss(params, norm: networks.Normalizer, batch: Batch, *, policy_apply, value_apply,
              clip_epsilon: float, entropy_coef: float, value_coef: float = 0.5,
-             normalize_advantage: bool = True):
-    """The clipped surrogate, the clipped value loss and the entropy bonus: (loss, metrics).
+             normalize_advantage: bool = True, mirror: Mirror | None = None):
+    """The clipped surrogate, the clipped value loss and the entropy bonus, plus, with a
+    ``mirror``, its augmentation and its loss: (loss, metrics).
 
-    Masked transitions (``batch.mask`` 0) carry no weight anywhere.
+    The mirror loss is the mean squared gap, per action slot, between the policy's
+    mean on the mirrored observations and the mirror of its mean on the observations,
+    the latter held fixed (RSL-RL's form). Masked transitions (``batch.mask`` 0) carry
+    no weight anywhere.
     """
+    if mirror is not None and mirror.augment:
+        batch = mirrored(batch, mirror)
     obs_n = networks.normalize(norm, batch.obs)
     mean, log_std = policy_apply(params, obs_n)
     value = value_apply(params, obs_n)
@@ -102,12 +141,20 @@ def ppo_loss(params, norm: networks.Normalizer, batch: Batch, *, policy_apply, v
 
     entropy = gaussian_entropy(log_std)
     loss = pg_loss + value_coef * v_loss - entropy_coef * entropy
+    mirror_metrics = {}
+    if mirror is not None:  # measured whenever there is a mirror, weighed when asked
+        mirror_mean, _ = policy_apply(params, networks.normalize(norm, mirror.obs(batch.obs)))
+        gap = mirror_mean - jax.lax.stop_gradient(mirror.action(mean))
+        m_loss = avg(jnp.mean(gap * gap, -1))
+        loss = loss + mirror.loss_weight * m_loss
+        mirror_metrics["mirror_loss"] = m_loss
     metrics = {
         "policy_loss": pg_loss,
         "value_loss": v_loss,
         "entropy": entropy,
         "approx_kl": avg((ratio - 1.0) - log_ratio),  # the unbiased k3 estimator
         "clipfrac": avg((jnp.abs(ratio - 1.0) > clip_epsilon).astype(jnp.float32)),
+        **mirror_metrics,
     }
     return loss, metrics
 

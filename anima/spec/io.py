@@ -107,6 +107,17 @@ def _termination(spec: Spec) -> dict:
     return out
 
 
+def _perturbations(spec: Spec) -> dict:
+    """The perturbations the user set; push bodies only where not the character's root."""
+    out = _given(spec.perturbations)
+    push = out.get("push")
+    if push and push.get("bodies") == [spec.character_desc.root]:
+        del push["bodies"]
+    if out.get("randomize") == {}:
+        del out["randomize"]
+    return out
+
+
 def to_dict(spec: Spec) -> dict:
     """The spec in its YAML form: the user's structure, defaults mostly left out.
     ``from_dict(to_dict(s), s.base_dir) == s``."""
@@ -130,10 +141,16 @@ def to_dict(spec: Spec) -> dict:
             out[section] = [_item(it) for it in items]
     if symmetry := {k: v for k, v in spec.symmetry.items() if v != "none"}:
         out["symmetry"] = symmetry
+    if spec.mirror is not None:
+        out["mirror"] = spec.mirror.model_dump(mode="json", exclude_defaults=True) or True
     if spec.locks:
         out["locks"] = _plain(spec.locks)
+    if spec.lock_fade is not None:
+        out["lock_fade"] = spec.lock_fade.model_dump(mode="json", exclude_defaults=True)
     if termination := _termination(spec):
         out["termination"] = termination
+    if perturbations := _perturbations(spec):
+        out["perturbations"] = perturbations
     if training := _given(spec.training):
         out["training"] = training
     return out

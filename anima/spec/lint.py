@@ -22,6 +22,8 @@ def warnings(spec: Spec) -> tuple[str, ...]:
     out += [f"poses.{name} replaces the {spec.character}'s built-in pose {name!r}"
             for name in spec.poses if name in spec.character_desc.poses]
     out += _size_warnings(spec, items)
+    out += _perturbation_warnings(spec)
+    out += _lock_fade_warnings(spec)
     terms = spec.reward_terms()
     if terms and all(t.priority == 0 for t in terms):
         out.append("rewards: every priority is 0, so the step reward is always 0")
@@ -109,3 +111,38 @@ def _length_tolerances(spec: Spec, items: Items):
         if labels.get(item.label).unit == "m":
             yield f"{section}[{i}].error_reward ({item.label})", item.error_reward
 
+
+
+def _lock_fade_warnings(spec: Spec) -> list[str]:
+    """A fade that would not end within the run's training steps (the trainer then
+    ends it at the start of the run's last iteration, so the run still ends unlocked)."""
+    fade = spec.lock_fade
+    if fade is None:
+        return []
+    from anima.ppo.learner import PRESETS
+
+    steps = spec.training.steps or PRESETS[spec.training.preset]["steps"]
+    if fade.end <= steps:
+        return []
+    return [f"lock_fade: end {fade.end:,} is after the run's {steps:,} training steps: "
+            "anima train ends the fade by the start of its last iteration instead"]
+
+
+def _perturbation_warnings(spec: Spec) -> list[str]:
+    """Pushes that never come, do nothing or overlap; torque limits above the character's."""
+    out = []
+    push, rand = spec.perturbations.push, spec.perturbations.randomize
+    if push is not None:
+        where = "perturbations.push"
+        if push.interval[0] >= spec.termination.max_seconds:
+            out.append(f"{where}: interval {num(push.interval[0])} s >= termination.max_seconds "
+                       f"{num(spec.termination.max_seconds)}, so no episode is ever pushed")
+        if push.force[1] == 0:
+            out.append(f"{where}: force is 0 N, so the pushes do nothing")
+        if push.interval[0] < push.duration[1]:
+            out.append(f"{where}: interval {num(push.interval[0])} s is shorter than duration "
+                       f"{num(push.duration[1])} s: a new push replaces the one still held")
+    if rand is not None and rand.motor_strength is not None and rand.motor_strength[1] > 1:
+        out.append(f"perturbations.randomize.motor_strength: max {num(rand.motor_strength[1])} "
+                   f"gives joints more torque than the {spec.character_desc.name}'s limits")
+    return out

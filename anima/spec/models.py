@@ -32,6 +32,7 @@ from anima.spec.values import (
     Bool,
     Envs,
     Epochs,
+    ForceRange,
     Generation,
     LayerSize,
     LockKind,
@@ -40,11 +41,14 @@ from anima.spec.values import (
     Objective,
     Positive,
     Priority,
+    ScaleRange,
     Seed,
     SimDt,
+    StepCount,
     Steps,
     Str,
     SymmetryMode,
+    TimeRange,
     UnitOpen,
     Vec3,
     check_keys,
@@ -58,8 +62,8 @@ ERROR_TOL_MIN, ERROR_TOL_MAX, ERROR_PRIORITY = 0.2, 2.0, 0.3
 MULTIPLE_RTOL = 1e-9  # relative slack on "ctrl_dt is a whole multiple of sim_dt"
 
 SECTIONS = ("character", "plugins", "scene", "physics", "poses", "initial_pose",
-            "realtime_info", "realtime_positions", "rewards", "symmetry", "locks",
-            "termination", "training")
+            "realtime_info", "realtime_positions", "rewards", "symmetry", "mirror", "locks",
+            "lock_fade", "termination", "perturbations", "training")
 
 
 class _Model(BaseModel):
@@ -215,6 +219,59 @@ class Reward(_Model):
         return self
 
 
+class Mirror(_Model):
+    """Mirror symmetry (soft, phase-free; :mod:`anima.mirror`): the policy learns to
+    answer the mirror of a state with the mirror of its action, every output free.
+    ``mirror: true`` is ``{augment: true}``."""
+
+    augment: Bool = True  # add each minibatch's mirror image to it
+    loss: NonNegative = 0.0  # weight of the mirror loss on the policy mean
+
+    @model_validator(mode="after")
+    def _does_something(self) -> Mirror:
+        if not self.augment and self.loss == 0:
+            raise fail("is false and loss is 0, so nothing mirrors: set one, or "
+                       "remove the section", "augment")
+        return self
+
+
+class FadeTrigger(_Model):
+    """When a performance-driven lock fade begins: at the end of the first training
+    iteration in which reward term ``term`` was satisfied (its r_norm at 1) in at least
+    ``satisfied`` of the iteration's decisions."""
+
+    term: Str  # a reward term's name (a manual term: its label; an auto term: <Label>Error)
+    satisfied: UnitOpen  # fraction of the iteration's decisions, (0, 1]
+
+
+class LockFade(_Model):
+    """Locks that fade out in training (``anima train`` only): the locks' strength goes
+    from 1 (a full lock) to 0 (no lock), linearly. By steps: from ``start`` to ``end``
+    decisions. With ``when``: over ``over`` decisions from the iteration that meets
+    the trigger (not before ``start``), and from ``end - over`` at the latest, so that
+    strength is 0 from ``end`` on either way. Eval, play and render of such a run run
+    without locks."""
+
+    start: StepCount = 0  # decisions before the fade (or its trigger) may begin
+    end: Steps  # decisions from which the strength is 0
+    when: FadeTrigger | None = None  # None: the fade runs from start to end
+    over: Steps | None = None  # with when: the fade's length in decisions
+
+    @model_validator(mode="after")
+    def _schedule(self) -> LockFade:
+        if self.end <= self.start:
+            raise fail(f"must be greater than start (got {self.end} <= {self.start})", "end")
+        if self.when is None and self.over is not None:
+            raise fail("is only for a fade with when (a fade by steps lasts from start to end)",
+                       "over")
+        if self.when is not None and self.over is None:
+            raise fail("required with when: the fade's length in decisions", "over")
+        if self.over is not None and self.over > self.end - self.start:
+            raise fail(f"must be <= end - start ({self.end - self.start}), so that the fade can "
+                       f"end by end (got {self.over})", "over")
+        return self
+
+
 class Termination(_Model):
     head_below: Number | None = 0.6  # m above the feet's mean height; None: never
     ground_contact: Bool = True  # end when a body outside allowed_contacts touches ground
@@ -222,6 +279,55 @@ class Termination(_Model):
     # ground_ok. A Spec always holds the resolved tuple.
     allowed_contacts: Annotated[tuple[Str, ...], BeforeValidator(sequence)] | None = None
     max_seconds: Positive = 10.0  # episode length (truncation)
+
+
+class Push(_Model):
+    """Random pushes in training: every ``interval`` seconds (drawn per push) a force of
+    ``force`` newtons (drawn), in a random horizontal direction, on one of ``bodies``
+    (drawn; its centre of mass), held for ``duration`` seconds (drawn, rounded to whole
+    control steps, at least one). A number is a fixed value, ``[min, max]`` a range."""
+
+    # the character's bodies; None (only outside a Spec): the character's root
+    bodies: Annotated[tuple[Str, ...], BeforeValidator(sequence)] | None = None
+    force: ForceRange  # N
+    duration: TimeRange = (0.1, 0.1)  # s
+    interval: TimeRange = (2.0, 4.0)  # s between the starts of two pushes
+
+    @field_validator("bodies", mode="after")
+    @classmethod
+    def _some_bodies(cls, value: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        if value is not None and not value:
+            raise ValueError("must list at least one body (or leave it out: the root)")
+        return value
+
+
+class Randomize(_Model):
+    """Per-episode randomization, each simulation drawing its own at every episode
+    start: scales of the model's values, uniform in ``[min, max]`` (a number: fixed)."""
+
+    mass: ScaleRange | None = None  # each body's mass and inertia, one draw per body
+    friction: ScaleRange | None = None  # every geom's friction, one draw per simulation
+    motor_strength: ScaleRange | None = None  # each joint's torque limit, one draw per joint
+
+
+class Perturbations(_Model):
+    """Training under disturbances (``anima train`` only; eval, play and render run the
+    nominal model unless ``anima eval --push`` asks for pushes)."""
+
+    push: Push | None = None
+    randomize: Randomize | None = None
+
+    @field_validator("randomize", mode="before")
+    @classmethod
+    def _randomize_input(cls, value: Any) -> Any:
+        return None if isinstance(value, Mapping) and not value else value  # {}: none
+
+    @property
+    def active(self) -> bool:
+        """Whether anything is perturbed at all."""
+        r = self.randomize
+        return self.push is not None or (r is not None and any(
+            v is not None for v in (r.mass, r.friction, r.motor_strength)))
 
 
 class Training(_Model):
@@ -277,8 +383,11 @@ class Spec(_Model):
     realtime_positions: Annotated[tuple[RealtimePosition, ...], BeforeValidator(sequence)] = ()
     rewards: Annotated[tuple[Reward, ...], BeforeValidator(sequence)] = ()
     symmetry: dict[str, SymmetryMode] = Field(default_factory=dict)  # every limb pair
+    mirror: Mirror | None = None  # None: off
     locks: dict[str, tuple[LockKind, ...]] = Field(default_factory=dict)  # body -> kinds
+    lock_fade: LockFade | None = None  # None: the locks hold for the whole run
     termination: Termination = Field(default_factory=Termination)
+    perturbations: Perturbations = Field(default_factory=Perturbations)
     training: Training = Field(default_factory=Training)
 
     # -- from the YAML form to the stored one ------------------------------
@@ -356,6 +465,14 @@ class Spec(_Model):
     def _normalize_symmetry(cls, value: Any, info: ValidationInfo) -> Any:
         return resolve.symmetry(value, resolve.character_of(info))
 
+    @field_validator("mirror", mode="before")
+    @classmethod
+    def _mirror_input(cls, value: Any) -> Any:
+        """``true`` turns it on with its defaults, ``false`` off."""
+        if value is True:
+            return {}
+        return None if value is False else value
+
     @field_validator("locks", mode="before")
     @classmethod
     def _normalize_locks(cls, value: Any, info: ValidationInfo) -> Any:
@@ -378,6 +495,14 @@ class Spec(_Model):
         resolve.check_contacts(value.allowed_contacts, char)
         return value
 
+    @field_validator("perturbations", mode="after")
+    @classmethod
+    def _resolve_push_bodies(cls, value: Perturbations, info: ValidationInfo) -> Perturbations:
+        char = resolve.character_of(info)
+        if char is None or value.push is None:
+            return value
+        return value.model_copy(update={"push": resolve.push_bodies(value.push, char)})
+
     @field_validator("scene", mode="before")
     @classmethod
     def _scene_input(cls, value: Any) -> Any:
@@ -387,6 +512,8 @@ class Spec(_Model):
     def _across_sections(self) -> Spec:
         terms.check_priorities(self.reward_terms())
         resolve.check_roles(self)
+        resolve.check_mirror(self)
+        resolve.check_lock_fade(self)
         return self
 
     # -- derived -------------------------------------------------------------

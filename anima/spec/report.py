@@ -22,7 +22,11 @@ def check_report(spec) -> dict:
         "realtime_info": [i.model_dump(mode="json") for i in spec.realtime_info],
         "realtime_positions": [p.model_dump(mode="json") for p in spec.realtime_positions],
         "symmetry": dict(spec.symmetry),
+        "mirror": spec.mirror.model_dump(mode="json") if spec.mirror else None,
         "locks": {b: list(k) for b, k in spec.locks.items()},
+        "lock_fade": None if spec.lock_fade is None else spec.lock_fade.model_dump(mode="json"),
+        "perturbations": (spec.perturbations.model_dump(mode="json")
+                          if spec.perturbations.active else None),
         "scene": spec.scene.type,
         "physics": spec.physics.model_dump(mode="json"),
         "warnings": list(spec.warnings),

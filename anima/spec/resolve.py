@@ -287,3 +287,48 @@ def check_roles(spec) -> None:
                             f"{', '.join(missing)}, which character {spec.character!r} has not got "
                             f"(its roles: {has}; a descriptor's roles: section names them)")
 
+
+def check_mirror(spec) -> None:
+    """With ``mirror:`` on, the character and the real-time items mirror."""
+    if spec.mirror is None:
+        return
+    from anima import mirror
+
+    try:
+        mirror.check(spec)
+    except mirror.MirrorError as err:
+        raise SpecError(err.where, err.rule) from None
+
+
+
+def check_lock_fade(spec) -> None:
+    """A lock fade needs locks to fade, and its trigger names one of the spec's reward
+    terms."""
+    fade = spec.lock_fade
+    if fade is None:
+        return
+    if not spec.locks:
+        raise SpecError(("lock_fade",), "there are no locks to fade (add a locks section, or "
+                                     "remove lock_fade)")
+    if fade.when is not None:
+        names = [t.name for t in spec.reward_terms()]
+        if fade.when.term not in names:
+            raise SpecError(("lock_fade", "when", "term"),
+                            f"unknown reward term {fade.when.term!r}"
+                            + hint(fade.when.term, names, "the spec's reward terms"))
+
+
+# -- perturbations ------------------------------------------------------------
+
+
+def push_bodies(push, char: characters.Character):
+    """``push`` with its bodies checked against the character's, or filled in with
+    the character's root when it names none."""
+    if push.bodies is None:
+        return push.model_copy(update={"bodies": (char.root,)})
+    for i, body in enumerate(push.bodies):
+        if body not in char.bodies:
+            raise fail(f"unknown body {body!r}" + hint(body, list(char.bodies),
+                                                       f"the {char.name}'s bodies"),
+                       "push", "bodies", i)
+    return push

@@ -132,6 +132,7 @@ Bool = Annotated[bool, BeforeValidator(boolean)]
 # Size limits (anima.limits; the command line's flags share them)
 Envs = Annotated[int, BeforeValidator(integer_in(1, MAX_ENVS))]
 Steps = Annotated[int, BeforeValidator(integer_in(1, MAX_STEPS))]
+StepCount = Annotated[int, BeforeValidator(integer_in(0, MAX_STEPS))]  # 0 allowed
 Seed = Annotated[int, BeforeValidator(integer_in(0, MAX_SEED))]
 LayerSize = Annotated[int, BeforeValidator(integer_in(1, MAX_LAYER))]
 BatchSize = Annotated[int, BeforeValidator(integer_in(1, MAX_BATCH))]
@@ -149,3 +150,33 @@ Objective = Annotated[Literal["maximize", "minimize"], BeforeValidator(choice("m
 SymmetryMode = Literal["S", "A", "none"]
 LockKind = Literal["rotation", "translation"]
 LOCK_KINDS: tuple[LockKind, ...] = ("rotation", "translation")
+
+
+def span(lo: float, *, lo_open: bool = False, hi: float | None = None):
+    """A range ``[min, max]``, or one number for a fixed value (``300`` is ``[300, 300]``):
+    both ends checked as :func:`bounded` (``lo``, ``lo_open``, ``hi``), and min <= max."""
+    end = bounded(lo, hi, lo_open=lo_open)
+
+    def check(value: Any) -> tuple[float, float]:
+        if not isinstance(value, (list, tuple)):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ValueError(f"must be a number or a range [min, max] (got {show(value)})")
+            return end(value), end(value)
+        if len(value) != 2:
+            raise ValueError(f"must be a number or a range [min, max] (got a list of {len(value)})")
+        out = []
+        for i, v in enumerate(value):
+            try:
+                out.append(end(v))
+            except ValueError as err:
+                raise fail(str(err), i) from None
+        if out[1] < out[0]:
+            raise fail(f"must be >= min (got {num(out[1])} < {num(out[0])})", 1)
+        return out[0], out[1]
+    return check
+
+
+# Ranges of the perturbations section: forces in N (>= 0), times in s and scales (> 0)
+ForceRange = Annotated[tuple[float, float], BeforeValidator(span(0.0))]
+TimeRange = Annotated[tuple[float, float], BeforeValidator(span(0.0, lo_open=True))]
+ScaleRange = Annotated[tuple[float, float], BeforeValidator(span(0.0, lo_open=True))]

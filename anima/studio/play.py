@@ -157,7 +157,9 @@ def _take_env(pol):
     for e in stale:
         e.close()
     if env is None:
-        return Env(pol.spec, nsim=1, seed=0)
+        from anima.evaluate import unlocked  # a run whose locks faded plays without them
+
+        return Env(unlocked(pol.spec), nsim=1, seed=0)
     env.hold_targets(None)
     return env
 

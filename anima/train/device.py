@@ -21,6 +21,7 @@ import jax
 import jax.numpy as jnp
 
 from anima import env as env_lib
+from anima import perturb
 from anima.errors import UsageError
 from anima.physics import mjx as mjx_lib
 from anima.ppo.learner import Learner, Rollout, TrainingState
@@ -39,6 +40,7 @@ class Carry(NamedTuple):
     key: jax.Array           # reset noise
     ep_return: jax.Array     # float32 [B] running episode return
     ep_length: jax.Array     # float32 [B]
+    perturb: object = None   # perturb.DeviceState; None without perturbations (no leaves)
 
 
 class StepResult(NamedTuple):
@@ -56,8 +58,10 @@ class DeviceEnv:
     """The environment of one spec, ``nsim`` characters, as pure jittable functions
     over MJX: :meth:`init` and :meth:`step` (:class:`anima.env.Env`'s reset and step)."""
 
-    def __init__(self, tables: env_lib.Tables, nsim: int):
+    def __init__(self, tables: env_lib.Tables, nsim: int, perturbations: perturb.Table | None = None):
+        """``perturbations``: pushes and randomization (:func:`anima.perturb.table`)."""
         self.tables = tables
+        self.perturb = perturbations
         self.st = st = tables.static
         self.nsim = int(nsim)
         self.physics = mjx_lib.Physics(tables.model, st.layout, tables.substeps)
@@ -83,18 +87,31 @@ class DeviceEnv:
         key = jax.random.PRNGKey(seed)
         k_reset, k = jax.random.split(jax.random.fold_in(key, RESET_KEY))
         everyone = jnp.ones(self.nsim, bool)
+        ps = params = None
+        if self.perturb is not None:
+            k_perturb = jax.random.fold_in(key, perturb.PERTURB_KEY)
+            ps = perturb.device_begin(self.perturb, perturb.device_init(self.perturb, k_perturb,
+                                                                        self.nsim), everyone)
+            params = self.physics.scales(**ps.scales)
         data = self.physics.reset(self.physics.blank(self.nsim), everyone,
-                                  self._initial_qpos(k), self._qvel0)
+                                  self._initial_qpos(k), self._qvel0, params)
         es = env_lib.initial_state(self.st, key, self.nsim)
         es, obs = env_lib.begin_episodes(self.st, es, self.physics.raw(data), everyone)
         zeros = jnp.zeros(self.nsim, jnp.float32)
-        return Carry(data, es, obs, k_reset, zeros, zeros)
+        return Carry(data, es, obs, k_reset, zeros, zeros, ps)
 
-    def step(self, carry: Carry, action) -> tuple[Carry, StepResult]:
-        """One control step of every simulation (Env.step, same order)."""
+    def step(self, carry: Carry, action, lock=None) -> tuple[Carry, StepResult]:
+        """One control step of every simulation (Env.step, same order); ``lock``: the
+        locks' strength (a traced scalar; None: as built)."""
         st, phys = self.st, self.physics
         full, pd_target, strength = env_lib.controls(st, action)
-        data, diverged = phys.step(carry.data, pd_target, strength)
+        data, ps, params = carry.data, carry.perturb, None
+        if ps is not None:
+            params = phys.scales(**ps.scales)
+            ps, data = perturb.device_push(self.perturb, ps, data)
+        data, diverged = phys.step(data, pd_target, strength, params, lock)
+        if ps is not None:
+            ps = perturb.device_after(self.perturb, ps)
         raw = phys.raw(data)
         es, out = env_lib.measure(st, carry.env, raw, full)
         terminated = out.terminated & ~diverged
@@ -102,23 +119,27 @@ class DeviceEnv:
         final_obs = env_lib.observe(st, es, raw)
         key, k = jax.random.split(carry.key)
         done = terminated | truncated
-        data = phys.reset(data, done, self._initial_qpos(k), self._qvel0)
+        if ps is not None:  # new scales before the reset computes the new episodes' state
+            ps = perturb.device_begin(self.perturb, ps, done)
+            params = phys.scales(**ps.scales)
+        data = phys.reset(data, done, self._initial_qpos(k), self._qvel0, params)
         es, obs = env_lib.begin_episodes(st, es, phys.raw(data), done)
         reward = jnp.where(diverged, 0.0, out.reward).astype(jnp.float32)
-        carry = carry._replace(data=data, env=es, obs=obs, key=key)
+        carry = carry._replace(data=data, env=es, obs=obs, key=key, perturb=ps)
         return carry, StepResult(reward, terminated, truncated, diverged, final_obs, out)
 
 
 def collect(denv: DeviceEnv, learner: Learner, unroll: int, state: TrainingState,
-            carry: Carry) -> tuple[Carry, Rollout, EpisodeSums]:
+            carry: Carry, lock=None) -> tuple[Carry, Rollout, EpisodeSums]:
     """``unroll`` control steps of every character under the current policy, one
-    scan (traceable: :class:`DeviceCollector` jits it)."""
+    scan (traceable: :class:`DeviceCollector` jits it); ``lock``: the locks' strength
+    (a scalar; None: as built)."""
     k_collect = jax.random.fold_in(state.key, COLLECT_KEY)
 
     def body(c: Carry, t):
         obs = c.obs
         action, logp = learner.act(state.params, state.normalizer, obs, k_collect, t)
-        c, r = denv.step(c, action)
+        c, r = denv.step(c, action, lock)
         boot = jnp.where(r.truncated, learner.value(state.params, state.normalizer, r.final_obs), 0.0)
         sums, ep_return, ep_length = step_sums(
             c.ep_return, c.ep_length, r.reward, r.terminated, r.truncated, r.diverged,
@@ -150,7 +171,9 @@ class DeviceCollector:
         problems = mjx_lib.unsupported(self.tables.model)
         if problems:
             raise UsageError(problems[0])
-        self.device_env = DeviceEnv(self.tables, nsim)
+        tab = perturb.table(spec.perturbations, spec.character_desc, self.tables.layout,
+                            self.tables.ctrl_dt)
+        self.device_env = DeviceEnv(self.tables, nsim, tab)
         self.carry = jax.jit(self.device_env.init)(seed)
         self.diverged_resets = 0
         self._collect = None
@@ -164,10 +187,14 @@ class DeviceCollector:
         self._collect = jax.jit(functools.partial(collect, self.device_env, learner, unroll))
 
     def collect(self, state: TrainingState) -> tuple[Rollout, EpisodeSums]:
-        self.carry, data, sums = self._collect(state, self.carry)
+        self.carry, data, sums = self._collect(state, self.carry, getattr(self, "_lock", None))
         jax.block_until_ready(data)
         self.diverged_resets += int(jax.device_get(sums.diverged))
         return data, sums
+
+    def set_lock_strength(self, strength: float) -> None:
+        """The locks' strength for the next iterations (``Physics.with_lock``, each step)."""
+        self._lock = jnp.float32(min(max(float(strength), 0.0), 1.0))
 
     def get_state(self) -> dict:
         """The device carry (physics, environment, running episodes) as numpy arrays."""

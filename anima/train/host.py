@@ -22,7 +22,7 @@ class HostCollector:
     backend = "cpu"
 
     def __init__(self, spec, nsim: int, seed: int):
-        self.env = Env(spec, nsim, seed=seed)
+        self.env = Env(spec, nsim, seed=seed, perturbations=spec.perturbations)
         self.tables = self.env.tables
         self.obs = self.env.reset(seed=seed)
         self.ep_return = np.zeros(nsim)  # float64 [B] the running episodes'
@@ -65,6 +65,10 @@ class HostCollector:
             sums = sums + step
             self.obs = next_obs
         return Rollout(last_obs=self.obs, **buf), sums
+
+    def set_lock_strength(self, strength: float) -> None:
+        """The locks' strength for the next iterations (``Backend.set_lock_strength``)."""
+        self.env.backend.set_lock_strength(strength)
 
     def get_state(self) -> dict:
         """The environment's full state, the observations in hand and the running episodes."""

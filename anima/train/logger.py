@@ -50,7 +50,8 @@ class Logger:
         eta = (total - step) / rate if rate > 0 else float("inf")
         self.progress(f"step {step:,}/{total:,} ({100 * step / total:.0f}%)  {rate:,.0f} steps/s  "
                       f"ETA {duration(eta)}  reward {self.last_reward:.3f}  "
-                      f"length {row.get('Environment/Episode Length') or float('nan'):.0f}")
+                      f"length {row.get('Environment/Episode Length') or float('nan'):.0f}"
+                      + (f"  locks {row['Locks/strength']:.2f}" if "Locks/strength" in row else ""))
 
     def sync(self) -> None:
         """Flush both files to the disk (before a checkpoint: a power cut then loses no

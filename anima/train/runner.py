@@ -34,12 +34,14 @@ from typing import Callable
 import jax
 import numpy as np
 
+from anima import mirror
 from anima import policy as policy_lib
 from anima import spec as spec_lib
 from anima.env import hold_pose_action
 from anima.errors import UsageError
 from anima.ppo import checkpoint, schedule
 from anima.ppo.learner import Learner
+from anima.train import fade as fade_lib
 from anima.train import rundir
 from anima.train.logger import Logger
 from anima.train.signals import StopFlag
@@ -120,11 +122,15 @@ class Run:
                      f"on {jax.devices()[0].platform}")
         self.collector = make_collector(backend, spec, cfg.envs, cfg.seed)
         t = self.collector.tables
-        self.learner = Learner(cfg, t.obs_dim, t.action_dim)
+        self.learner = Learner(cfg, t.obs_dim, t.action_dim, mirror=mirror.for_learner(spec))
         self.tally = Tally(len(t.term_names), len(t.item_labels))
         self.state = self.learner.init(cfg.seed, mean_action=(
             hold_pose_action(t.static) if cfg.init_mean == "pose" else None))
         self.step, self.lr_scale = start.step, 1.0
+        self.fade = (fade_lib.Fade(spec.lock_fade, self.total - cfg.buffer_size, t.term_names)
+                     if spec.lock_fade is not None else None)
+        if self.fade is not None and (line := self.fade.note()):
+            progress(line)
         if start.tree is not None:
             self._restore(start.tree)
         else:
@@ -139,6 +145,8 @@ class Run:
         self.state = self.learner.restore(self.state, tree)
         self.collector.set_state(tree["env"])
         self.tally.load(tree["stats"])
+        if self.fade is not None:
+            self.fade.load(tree.get("lock_fade"))
         run = tree["run"]
         self.lr_scale = schedule.resumed_lr_scale(cfg, float(run.get("lr_scale", 1.0)),
                                                   self.step, int(run["steps"]))
@@ -178,7 +186,15 @@ class Run:
         one jitted call). Returns its step size."""
         lr = schedule.learning_rate(self.cfg, self.lr_scale, self.step)
         t0 = time.perf_counter()
+        if self.fade is not None:  # this iteration's lock strength, from the step count
+            self.collector.set_lock_strength(self.fade.strength(self.step))
         data, sums = self.collector.collect(self.state)
+        if self.fade is not None and self.fade.observe(self.step + self.cfg.buffer_size,
+                                                       jax.device_get(sums)):
+            self.progress(f"lock_fade: {self.fade.when.term} satisfied in at least "
+                          f"{self.fade.when.satisfied:.0%} of an iteration's decisions at step "
+                          f"{self.step + self.cfg.buffer_size:,}: the locks fade out over the "
+                          f"next {self.fade.over:,} decisions")
         t1 = time.perf_counter()
         self.state, metrics = self.learner.update(self.state, data, np.float32(lr))
         metrics = jax.device_get(metrics)
@@ -191,6 +207,10 @@ class Run:
         t = self.collector.tables
         row = report_row(self.tally, (t.term_names, t.item_labels), self.step, lr, wall,
                          self.collector.diverged_resets, self.collector.backend)
+        if self.fade is not None:  # the strength of the iteration just reported
+            row[fade_lib.STRENGTH_KEY] = self.fade.strength(self.step - self.cfg.buffer_size)
+            row[fade_lib.BEGAN_KEY] = self.fade.window()[0] if (
+                self.fade.when is None or self.fade.began is not None) else None
         self.logger.write(row, self.cfg.steps)
         self.tally.clear()
 
@@ -202,6 +222,7 @@ class Run:
         extra = {"opt_state": s.opt_state, "key": np.asarray(s.key),
                  "obs": np.asarray(self.collector.obs), "env": self.collector.get_state(),
                  "stats": self.tally.state(),
+                 **({"lock_fade": self.fade.state()} if self.fade is not None else {}),
                  "run": rundir.run_record(self.cfg, self.lr_scale, self.collector.backend)}
         policy_lib.save(self.run_dir, pol, extra, keep=self.keep)
         self.saved_at = time.monotonic()

@@ -131,6 +131,8 @@ def report_row(tally: Tally, names, step: int, lr: float, wall: float,
         "Losses/explained_variance": m.get("explained_variance"),
         "Losses/grad_norm": m.get("grad_norm"),
     }
+    if "mirror_loss" in m:  # with a spec's mirror: on
+        row["Losses/Mirror Loss"] = m["mirror_loss"]
     for i, name in enumerate(term_names):
         row[f"Rewards/{name}"] = float(s.terms[i] / n)
         row[f"Rewards/{name}/satisfied"] = float(s.satisfied[i] / n)

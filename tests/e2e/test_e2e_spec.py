@@ -205,3 +205,54 @@ def test_every_preset_loads_valid_and_saves_back_equal(page, studio):
         saved = spec_lib.load(studio.workspace / "specs" / "presets-copy" / f"{name}.yaml")
         assert saved == spec_lib.load(REPO / "presets" / f"{name}.yaml"), name
     assert not page.console_errors, page.console_errors
+
+
+def test_perturbations_section_edits_pushes_and_randomization(page):
+    """The Perturbations part: a push switched on with a force range (a wrong range's
+    error at its field), a pushed body, a randomized mass; then switched off again."""
+    page.wait_for_selector("[data-testid=view-spec][data-ready='1']", timeout=SLOW)
+    _wait_valid(page)
+    page.get_by_test_id("push-on").check()
+    _wait_valid(page)
+    assert _state(page)["perturbations"] == {"push": {"force": [100, 400]}}
+    _field(page, "perturbations.push.force[0]").fill("500")
+    err = _error(page, "perturbations.push.force[1]")
+    expect(err).to_contain_text("must be >= min", timeout=SLOW)
+    _field(page, "perturbations.push.force[0]").fill("200")
+    _wait_valid(page)
+    _field(page, "perturbations.push.duration[1]").fill("0.2")
+    _field(page, "perturbations.push.duration[0]").fill("0.1")
+    page.get_by_test_id("push-body-chest").check()
+    _field(page, "perturbations.randomize.mass[0]").fill("0.9")
+    _field(page, "perturbations.randomize.mass[1]").fill("1.1")
+    _wait_valid(page)
+    assert _state(page)["perturbations"] == {
+        "push": {"force": [200, 400], "duration": [0.1, 0.2], "bodies": ["chest"]},
+        "randomize": {"mass": [0.9, 1.1]}}
+    page.get_by_test_id("push-on").uncheck()
+    _field(page, "perturbations.randomize.mass[0]").fill("")
+    _field(page, "perturbations.randomize.mass[1]").fill("")
+    _wait_valid(page)
+    assert "perturbations" not in _state(page)
+    assert not page.console_errors, page.console_errors
+
+
+def test_mirror_option_edits_augment_and_loss(page):
+    """Mirror symmetry under the limb pairs: switched on (augmentation by default), a
+    negative loss weight's error at its field, a weight; then switched off again."""
+    page.wait_for_selector("[data-testid=view-spec][data-ready='1']", timeout=SLOW)
+    _wait_valid(page)
+    page.get_by_test_id("mirror-on").check()
+    _wait_valid(page)
+    assert _state(page)["mirror"] == {}
+    expect(page.get_by_test_id("mirror-augment")).to_be_checked()
+    _field(page, "mirror.loss").fill("-1")
+    expect(_error(page, "mirror.loss")).to_contain_text(">= 0", timeout=SLOW)
+    _field(page, "mirror.loss").fill("0.5")
+    page.get_by_test_id("mirror-augment").uncheck()
+    _wait_valid(page)
+    assert _state(page)["mirror"] == {"augment": False, "loss": 0.5}
+    page.get_by_test_id("mirror-on").uncheck()
+    _wait_valid(page)
+    assert "mirror" not in _state(page)
+    assert not page.console_errors, page.console_errors

@@ -14,8 +14,11 @@ export interface SpecForm {
   realtime_positions?: RealtimePosition[];
   rewards?: Reward[];
   symmetry?: { [key: string]: "S" | "A" | "none"; };
+  mirror?: Mirror | null;
   locks?: { [key: string]: ("rotation" | "translation")[]; };
+  lock_fade?: LockFade | null;
   termination?: Termination;
+  perturbations?: Perturbations;
   training?: Training;
 }
 
@@ -26,11 +29,52 @@ export interface ErrorReward {
   priority?: number;
 }
 
+/** When a performance-driven lock fade begins: at the end of the first training iteration in which reward term ``term`` was satisfied (its r_norm at 1) in at least ``satisfied`` of the iteration's decisions. */
+export interface FadeTrigger {
+  term: string;
+  satisfied: number;
+}
+
+/** Locks that fade out in training (``anima train`` only): the locks' strength goes from 1 (a full lock) to 0 (no lock), linearly. By steps: from ``start`` to ``end`` decisions. With ``when``: over ``over`` decisions from the iteration that meets the trigger (not before ``start``), and from ``end - over`` at the latest, so that strength is 0 from ``end`` on either way. Eval, play and render of such a run run without locks. */
+export interface LockFade {
+  start?: number;
+  end: number;
+  when?: FadeTrigger | null;
+  over?: number | null;
+}
+
+/** Mirror symmetry (soft, phase-free; :mod:`anima.mirror`): the policy learns to answer the mirror of a state with the mirror of its action, every output free. ``mirror: true`` is ``{augment: true}``. */
+export interface Mirror {
+  augment?: boolean;
+  loss?: number;
+}
+
+/** Training under disturbances (``anima train`` only; eval, play and render run the nominal model unless ``anima eval --push`` asks for pushes). */
+export interface Perturbations {
+  push?: Push | null;
+  randomize?: Randomize | null;
+}
+
 export interface Physics {
   sim_dt?: number;
   ctrl_dt?: number;
   backend?: "cpu" | "mjx";
   reset_noise_deg?: number;
+}
+
+/** Random pushes in training: every ``interval`` seconds (drawn per push) a force of ``force`` newtons (drawn), in a random horizontal direction, on one of ``bodies`` (drawn; its centre of mass), held for ``duration`` seconds (drawn, rounded to whole control steps, at least one). A number is a fixed value, ``[min, max]`` a range. */
+export interface Push {
+  bodies?: string[] | null;
+  force: [number, number];
+  duration?: [number, number];
+  interval?: [number, number];
+}
+
+/** Per-episode randomization, each simulation drawing its own at every episode start: scales of the model's values, uniform in ``[min, max]`` (a number: fixed). */
+export interface Randomize {
+  mass?: [number, number] | null;
+  friction?: [number, number] | null;
+  motor_strength?: [number, number] | null;
 }
 
 /** A scalar steered at run time (seed: RealTimeInfoList). */
@@ -114,7 +158,10 @@ export interface Training {
 /** Each field's default, where the model has one. */
 export const DEFAULTS = {
   ErrorReward: { tol_min: 0.2, tol_max: 2.0, priority: 0.3 },
+  LockFade: { start: 0 },
+  Mirror: { augment: true, loss: 0.0 },
   Physics: { sim_dt: 0.005, ctrl_dt: 0.025, backend: "cpu", reset_noise_deg: 2.0 },
+  Push: { duration: [0.1, 0.1], interval: [2.0, 4.0] },
   RealtimeInfo: { generation: "random_at_episode_start", period_s: 10.0, interval_s: 2.0 },
   RealtimePosition: { generation: "random_at_episode_start", horizontal_only: false, period_s: 10.0, interval_s: 2.0 },
   Termination: { head_below: 0.6, ground_contact: true, max_seconds: 10.0 },

@@ -1,9 +1,12 @@
-// The character's structure: symmetry per limb pair (S / A, exclusive), and per body
+// The character's structure: symmetry per limb pair (S / A, exclusive) and mirror
+// symmetry, and per body
 // its locks (R / T) and whether it may touch the ground.
 import { h } from "../../dom";
 import { type SpecDraft, contactsOf, locksOf, setContact, setLock, setSymmetry, symmetryOf } from "../../specmodel";
 import type { Editor } from "./editor";
 import { errorSlot } from "./form";
+import { renderLockFade } from "./lockfade";
+import { renderMirror } from "./mirror";
 
 const MODES = ["S", "A"] as const;
 const LOCK_KINDS = ["rotation", "translation"] as const;
@@ -23,7 +26,7 @@ export function renderSymmetry(spec: SpecDraft, ed: Editor): HTMLElement {
   const table = h("table", { class: "grid" },
     h("tr", {}, h("th", {}, "limb pair"), h("th", {}, "left / right"), h("th", {}, "S"), h("th", {}, "A")));
   for (const [pair, lr] of Object.entries(ed.ref.character?.limb_pairs ?? {})) table.append(symmetryRow(spec, pair, lr, ed));
-  return ed.kit.section("Symmetry (S: same, A: antisymmetric)", "symmetry", table);
+  return ed.kit.section("Symmetry (S: same, A: antisymmetric)", "symmetry", table, renderMirror(spec, ed));
 }
 
 function bodyRow(spec: SpecDraft, body: string, groundOk: string[], ed: Editor): HTMLElement {
@@ -43,5 +46,5 @@ export function renderBodies(spec: SpecDraft, ed: Editor): HTMLElement {
       h("th", { title: "may touch the ground (termination.allowed_contacts)" }, "ground")));
   for (const body of ed.ref.character?.bodies ?? []) table.append(bodyRow(spec, body, groundOk, ed));
   return ed.kit.section("Bodies: locks (R: rotation, T: translation) and ground contact", "locks", table,
-    errorSlot("termination.allowed_contacts"));
+    errorSlot("termination.allowed_contacts"), renderLockFade(spec, ed));
 }

@@ -13,6 +13,7 @@ import { FormKit } from "./form";
 import { renderGeneral } from "./general";
 import { renderRealtimeInfo, renderRealtimePositions } from "./realtime";
 import { renderRewards } from "./rewards";
+import { renderPerturbations } from "./perturbations";
 import { renderPhysics, renderTermination, renderTraining } from "./settings";
 import { StatusLine, validText } from "./status";
 
@@ -59,7 +60,7 @@ export class SpecEditor implements Editor {
       renderRewards(spec, this),
       h("div", { class: "two-col" }, renderSymmetry(spec, this), renderBodies(spec, this)),
       h("div", { class: "two-col" }, renderPhysics(spec, this), renderTermination(spec, this)),
-      renderTraining(spec, this));
+      renderPerturbations(spec, this), renderTraining(spec, this));
     if (this.lastError) showErrorAtField(this.form, this.lastError);
   }
 
