@@ -181,7 +181,8 @@ def _headline(result: dict) -> dict:
     for k, v in (result.get("means") or {}).items():
         row[f"mean/{k}"] = v
     gait = result.get("gait") or {}
-    for k in ("contact_correlation", "lead_consistency", "phase_offset", "flight_fraction"):
+    for k in ("contact_correlation", "lead_consistency", "phase_offset", "flight_fraction",
+              "step_time_asymmetry", "step_length_asymmetry"):
         row[k] = gait.get(k)
     return row
 
@@ -420,6 +421,8 @@ TABLE_ROWS = (
     ("phase_offset", "touchdown phase offset (0.5 alternating, 0 together)", "{:.2f}"),
     ("lead_consistency", "lead consistency (1: the same foot lands first every stride)", "{:.2f}"),
     ("flight_fraction", "time with both feet off the ground (fraction)", "{:.2f}"),
+    ("step_time_asymmetry", "step-time asymmetry L/R (0: symmetric)", "{:.2f}"),
+    ("step_length_asymmetry", "step-length asymmetry L/R (0: symmetric, 2: opposite signs)", "{:.2f}"),
 )
 
 
