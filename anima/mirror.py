@@ -35,6 +35,7 @@ import numpy as np
 from anima import labels as labels_lib
 from anima import observations, symmetry
 from anima.characters import MIRROR, Character
+from anima.characters.descriptor import subtree_ids
 from anima.ppo.losses import Mirror
 
 # sign of each per-body observation under the mirror, in observations.PER_BODY order
@@ -99,14 +100,12 @@ _CACHE: dict[tuple, CharacterMirror] = {}
 def _twins(char: Character) -> CharacterMirror:
     model = mujoco.MjModel.from_xml_path(str(char.mjcf))
     ids = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, i): i for i in range(model.nbody)}
-    from anima.characters.descriptor import subtree_ids
-
     body_pairs, dof_pairs, joint_pairs = [], [], []
     joints = [j.name for j in char.joints]
     dofs = list(char.dof_names)
     for pair, (left, right) in char.limb_pairs.items():
         under = [subtree_ids(model, ids[b]) for b in (left, right)]
-        shape = [[ids_up(model, b, root) for b in tree] for tree, root in zip(under, (ids[left], ids[right]))]
+        shape = [[_depth(model, b, ids[top]) for b in tree] for tree, top in zip(under, (left, right))]
         if shape[0] != shape[1]:
             raise MirrorError(f"limb pair {pair}: {left} and {right} carry different body trees")
         names = [[mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in tree]
@@ -131,8 +130,8 @@ def _twins(char: Character) -> CharacterMirror:
     return cm
 
 
-def ids_up(model: mujoco.MjModel, body: int, root: int) -> int:
-    """The depth of ``body`` below ``root``: the shape of a subtree, body by body."""
+def _depth(model: mujoco.MjModel, body: int, root: int) -> int:
+    """How many bodies down from ``root`` ``body`` hangs (a subtree's shape, body by body)."""
     depth = 0
     while body != root:
         body, depth = model.body_parentid[body], depth + 1
