@@ -32,6 +32,7 @@ YAML_FORM = {
     "scene": {"anyOf": [{"type": "string"}, {"$ref": "#/$defs/SceneForm"}]},
     "poses": {"anyOf": [{"type": "string"}, {"type": "object", "additionalProperties": DEGREES}]},
     "initial_pose": {"anyOf": [{"type": "string"}, DEGREES]},
+    "mirror": {"anyOf": [{"type": "boolean"}, {"$ref": "#/$defs/Mirror"}, {"type": "null"}]},
 }
 MODEL_ONLY = ("base_dir", "poses_file", "initial_pose_name")  # filled in by the model
 PRIMITIVES = {"string": "string", "number": "number", "integer": "number", "boolean": "boolean",

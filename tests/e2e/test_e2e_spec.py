@@ -244,7 +244,7 @@ def test_mirror_option_edits_augment_and_loss(page):
     _wait_valid(page)
     page.get_by_test_id("mirror-on").check()
     _wait_valid(page)
-    assert _state(page)["mirror"] == {}
+    assert _state(page)["mirror"] is True
     expect(page.get_by_test_id("mirror-augment")).to_be_checked()
     _field(page, "mirror.loss").fill("-1")
     expect(_error(page, "mirror.loss")).to_contain_text(">= 0", timeout=SLOW)

@@ -14,7 +14,7 @@ export interface SpecForm {
   realtime_positions?: RealtimePosition[];
   rewards?: Reward[];
   symmetry?: { [key: string]: "S" | "A" | "none"; };
-  mirror?: Mirror | null;
+  mirror?: boolean | Mirror | null;
   locks?: { [key: string]: ("rotation" | "translation")[]; };
   lock_fade?: LockFade | null;
   termination?: Termination;
