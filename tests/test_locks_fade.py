@@ -14,6 +14,7 @@ from anima import train
 from anima.cli import main
 from anima.evaluate import make_env, unlocked, without_locks_default
 from anima.physics.cpu import CpuBackend
+from anima.physics import mjx as mjx_lib
 from anima.physics.model import LOCK_SOLIMP, build, lock_equalities, lock_solimp
 from anima.train.fade import STRENGTH_KEY, Fade
 from anima.train.tally import EpisodeSums
@@ -22,6 +23,25 @@ WALKER = characters.get("walker")
 ROOT = Path(__file__).parent.parent
 SUB = 4  # substeps per control step
 CHEST = WALKER.bodies.index("chest")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def compilation_cache():
+    """Compiled code on disk, shared with tests/test_mjx.py's cache: the MJX tests here
+    compile for many minutes on a busy CPU, a warm rerun loads in seconds."""
+    try:
+        from jax._src.compilation_cache import reset_cache
+    except ImportError:  # pragma: no cover - slower, same results
+        yield
+        return
+    cache = ROOT / ".pytest_cache" / "jax-mjx"
+    cache.mkdir(parents=True, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", str(cache))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    reset_cache()
+    yield
+    jax.config.update("jax_compilation_cache_dir", None)
+    reset_cache()
 
 
 def _limp(be, lay, seconds):
@@ -124,6 +144,7 @@ def test_the_host_collector_sets_the_strength_on_its_backend():
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(mjx_lib.import_error() is not None, reason="MJX is not installed")
 def test_the_mjx_backend_holds_partly_as_the_cpu_backend():
     from anima.physics.mjx import MjxBackend
 
@@ -330,8 +351,7 @@ def test_a_fading_run_ends_unlocked_and_resumes_exactly(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(__import__("anima.physics.mjx", fromlist=["import_error"]).import_error()
-                    is not None, reason="MJX is not installed")
+@pytest.mark.skipif(mjx_lib.import_error() is not None, reason="MJX is not installed")
 def test_a_fading_run_on_mjx_fades_and_resumes_exactly(tmp_path):
     spec = spec_lib.from_dict(TINY)
     quiet = dict(backend="mjx", report_steps=64, checkpoint_steps=10_000,
