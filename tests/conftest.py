@@ -1,4 +1,4 @@
-"""Test-suite wide markers: every browser end-to-end test (tests/e2e) is ``slow``.
+"""Test-suite wide fixtures and markers: every browser end-to-end test (tests/e2e) is ``slow``.
 
 They drive a real ``anima studio`` subprocess with Chromium, so ``pytest -m "not slow"``
 (``make test-fast``) leaves them out; other slow tests carry ``@pytest.mark.slow``
@@ -16,3 +16,18 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if E2E in Path(str(item.fspath)).parents:
             item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _compiled_functions_freed_after_each_module():
+    """Every Env and learner jits functions of its own, and JAX keeps each compiled
+    executable: over the whole suite they pile up into gigabytes that every garbage
+    collection walks, which slows the in-process studio tests' frame streams. Each
+    module's are freed when it ends."""
+    yield
+    import gc
+
+    import jax
+
+    jax.clear_caches()
+    gc.collect()
