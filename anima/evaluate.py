@@ -156,14 +156,9 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
     """
     from anima import metrics
     from anima.episodes import run as run_episodes
-    from anima.perturb import eval_pushes
 
-    if push is not None and not (push >= 0 and np.isfinite(push)):
-        raise UsageError(f"--push: must be a finite force >= 0 N (got {push:g})")
-    if not push_duration > 0:
-        raise UsageError(f"--push-duration: must be > 0 s (got {push_duration:g})")
     char = pol.spec.character_desc
-    pushes = None if push is None else eval_pushes(char, push, push_duration, PUSH_INTERVAL_S)
+    pushes = _pushes(char, push, push_duration)
 
     holds = dict(holds or {})
     values = None
@@ -188,17 +183,7 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
                        "interval": PUSH_INTERVAL_S, "body": char.root,
                        "pushes": env.perturber.pushes}
     if values is not None:
-        item = sweep.split(".")[0]
-        k = env.item_labels.index(item)
-        mae = per["tracking"][:, k]
-        out["sweep"] = {
-            "label": sweep, "values": [float(v) for v in values],
-            "mae": [float(m) for m in mae],
-            "falls": [int(f) for f in per["falls"]],
-            "episodes": [int(e) for e in per["episodes"]],
-            "worst_mae": float(mae.max()),
-            "mean_mae": float(mae.mean()),
-        }
+        out["sweep"] = _sweep_result(sweep, values, per, env.item_labels)
         holds[sweep] = "sweep"
     out.update(simulations=episodes, seconds=seconds, settle_s=settle_s, seed=seed,
                held={k: (v if isinstance(v, str) else float(v)) for k, v in holds.items()},
@@ -206,6 +191,30 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
                locks=("none" if not pol.spec.locks else "removed" if without_locks else "held"),
                locks_faded=pol.spec.lock_fade is not None)
     return out
+
+
+def _pushes(char, push: float | None, push_duration: float):
+    """The perturbations of ``--push`` (None without it); one-line refusals."""
+    from anima.perturb import eval_pushes
+
+    if push is not None and not (push >= 0 and np.isfinite(push)):
+        raise UsageError(f"--push: must be a finite force >= 0 N (got {push:g})")
+    if not push_duration > 0:
+        raise UsageError(f"--push-duration: must be > 0 s (got {push_duration:g})")
+    return None if push is None else eval_pushes(char, push, push_duration, PUSH_INTERVAL_S)
+
+
+def _sweep_result(sweep: str, values, per: dict, item_labels) -> dict:
+    """Per swept value: the swept item's tracking MAE, falls and episodes; worst and mean."""
+    mae = per["tracking"][:, item_labels.index(sweep.split(".")[0])]
+    return {
+        "label": sweep, "values": [float(v) for v in values],
+        "mae": [float(m) for m in mae],
+        "falls": [int(f) for f in per["falls"]],
+        "episodes": [int(e) for e in per["episodes"]],
+        "worst_mae": float(mae.max()),
+        "mean_mae": float(mae.mean()),
+    }
 
 
 def format_table(result: dict) -> str:

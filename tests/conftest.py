@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+MJX_CACHE = Path(__file__).parent.parent / ".pytest_cache" / "jax-mjx"
+
 E2E = Path(__file__).parent / "e2e"
 
 
@@ -31,3 +33,24 @@ def _compiled_functions_freed_after_each_module():
 
     jax.clear_caches()
     gc.collect()
+
+
+@pytest.fixture(scope="module")
+def mjx_compilation_cache():
+    """MJX's compiled functions on disk, kept between runs and shared by the modules that
+    ask for it (a cold run compiles for minutes on a busy CPU; a warm one loads in seconds)."""
+    import jax
+
+    try:
+        from jax._src.compilation_cache import reset_cache
+    except ImportError:  # pragma: no cover - slower, same results
+        yield
+        return
+    MJX_CACHE.mkdir(parents=True, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", str(MJX_CACHE))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    reset_cache()
+    yield
+    jax.config.update("jax_compilation_cache_dir", None)
+    reset_cache()
+

@@ -24,24 +24,7 @@ ROOT = Path(__file__).parent.parent
 SUB = 4  # substeps per control step
 CHEST = WALKER.bodies.index("chest")
 
-
-@pytest.fixture(scope="module", autouse=True)
-def compilation_cache():
-    """Compiled code on disk, shared with tests/test_mjx.py's cache: the MJX tests here
-    compile for many minutes on a busy CPU, a warm rerun loads in seconds."""
-    try:
-        from jax._src.compilation_cache import reset_cache
-    except ImportError:  # pragma: no cover - slower, same results
-        yield
-        return
-    cache = ROOT / ".pytest_cache" / "jax-mjx"
-    cache.mkdir(parents=True, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", str(cache))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-    reset_cache()
-    yield
-    jax.config.update("jax_compilation_cache_dir", None)
-    reset_cache()
+pytestmark = pytest.mark.usefixtures("mjx_compilation_cache")  # its MJX tests compile for minutes
 
 
 def _limp(be, lay, seconds):

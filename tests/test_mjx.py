@@ -22,10 +22,10 @@ from anima.env import Env, hold_pose_action
 from anima.physics import mjx as mjx_lib
 
 ROOT = Path(__file__).parent.parent
-CACHE = ROOT / ".pytest_cache" / "jax-mjx"
 
 pytestmark = [
     pytest.mark.slow,  # MJX compiles for minutes on a CPU
+    pytest.mark.usefixtures("mjx_compilation_cache"),
     pytest.mark.skipif(mjx_lib.import_error() is not None, reason=str(mjx_lib.import_error())),
 ]
 
@@ -54,24 +54,6 @@ def _reach_small():
 
     return {**REACH, "training": {"preset": "fast", "gamma": 0.95, "envs": 64, "unroll": 16,
                                   "batch_size": 256, "hidden": [128, 128], "epochs": 4}}
-
-
-@pytest.fixture(scope="module", autouse=True)
-def compilation_cache():
-    """MJX's compiled functions on disk, kept between runs (a cold run compiles for
-    minutes; a warm one loads in seconds)."""
-    try:
-        from jax._src.compilation_cache import reset_cache
-    except ImportError:  # pragma: no cover - slower, same results
-        yield
-        return
-    CACHE.mkdir(parents=True, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", str(CACHE))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-    reset_cache()
-    yield
-    jax.config.update("jax_compilation_cache_dir", None)
-    reset_cache()
 
 
 # -- what MJX lacks is said at check time --------------------------------------------

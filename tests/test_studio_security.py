@@ -563,6 +563,9 @@ def test_push_flood_answered_and_api_responsive(env):
             _until(sock, "frame")  # command was queued: that step applied the queue
         sock.send_json({"type": "pause"})
         assert _until(sock, "ack")["of"] == "pause"
+        # the ack says the pause is queued: a step begun before it still sends its
+        # frame unpaused, and the step after it applies the pause
+        _until(sock, "frame")
         assert _until(sock, "frame")["paused"] is True
 
 

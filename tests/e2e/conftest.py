@@ -245,3 +245,23 @@ def screenshot_stats(png: bytes) -> tuple[float, int]:
             greys.append(0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2])
     mean = sum(greys) / len(greys)
     return sum((g - mean) ** 2 for g in greys) / len(greys), len(colours)
+
+
+# -- the spec editor ---------------------------------------------------------------------
+
+SPEC_WAIT_MS = 60_000  # a check on a busy 2-core machine
+
+
+def spec_state(page) -> dict:
+    """The spec editor's draft, as plain JSON."""
+    return page.evaluate("() => JSON.parse(JSON.stringify(window.animaStudio.store.spec))")
+
+
+def wait_spec_valid(page) -> None:
+    """Until the editor's latest check says the draft is valid."""
+    from playwright.sync_api import expect
+
+    status = page.get_by_test_id("spec-status")
+    expect(status).to_have_attribute("data-valid", "1", timeout=SPEC_WAIT_MS)
+    expect(status).to_have_text(re.compile(r"^valid"), timeout=SPEC_WAIT_MS)
+
