@@ -160,11 +160,8 @@ def evaluate(pol, episodes: int = 16, seconds: float = 10.0,
     char = pol.spec.character_desc
     pushes = _pushes(char, push, push_duration)
 
-    holds = dict(holds or {})
-    values = None
-    if sweep is not None:
-        values = sweep_values(pol.spec, sweep, episodes)
-        holds[sweep] = values
+    values = None if sweep is None else sweep_values(pol.spec, sweep, episodes)
+    holds = {**(holds or {}), **({} if sweep is None else {sweep: values})}
     if without_locks is None:
         without_locks = without_locks_default(pol.spec)
     env = make_env(pol, episodes, holds, seed, record=metrics.gait_labels(pol.spec),

@@ -1,4 +1,8 @@
-"""Run directories for the tests of eval, play, export and render: untrained policies."""
+"""Run directories for the tests: untrained policies (eval, play, export, render), and
+reading a trained run's report rows (resume tests)."""
+
+import json
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -36,3 +40,15 @@ def make_run(path, text=SYMMETRIC, hidden=(32, 32), seed=0, scramble=False):
         pol.step = 4096
     policy_lib.save(path, pol)
     return path
+
+
+def metrics_rows(run_dir) -> list[dict]:
+    """The report rows of a run's metrics.jsonl."""
+    return [json.loads(line) for line in (Path(run_dir) / "metrics.jsonl").read_text().splitlines()]
+
+
+def deterministic(row: dict) -> dict:
+    """A report row less its timings: what an exact resume must reproduce."""
+    return {k: v for k, v in row.items()
+            if not (k.startswith("Perf/") or k in ("wall_time", "elapsed_s"))}
+

@@ -19,6 +19,8 @@ from anima.physics.model import LOCK_SOLIMP, build, lock_equalities, lock_solimp
 from anima.train.fade import STRENGTH_KEY, Fade
 from anima.train.tally import EpisodeSums
 
+from _runs import deterministic, metrics_rows
+
 WALKER = characters.get("walker")
 ROOT = Path(__file__).parent.parent
 SUB = 4  # substeps per control step
@@ -296,22 +298,13 @@ TINY = {
 }
 
 
-def _rows(run_dir):
-    return [json.loads(line) for line in (Path(run_dir) / "metrics.jsonl").read_text().splitlines()]
-
-
-def _deterministic(row):
-    return {k: v for k, v in row.items()
-            if not (k.startswith("Perf/") or k in ("wall_time", "elapsed_s"))}
-
-
 @pytest.mark.slow
 def test_a_fading_run_ends_unlocked_and_resumes_exactly(tmp_path):
     spec = spec_lib.from_dict(TINY)
     quiet = dict(report_steps=64, checkpoint_steps=10_000, progress=lambda line: None)
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     train.train(spec, whole, steps=256, **quiet)
-    rows = _rows(whole)
+    rows = metrics_rows(whole)
     # iterations of 64 decisions starting at 0, 64, 128, 192: strengths 1, 1, 0.5, 0
     assert [r["step"] for r in rows] == [64, 128, 192, 256]
     assert [r[STRENGTH_KEY] for r in rows] == [1.0, 1.0, 0.5, 0.0]
@@ -323,12 +316,12 @@ def test_a_fading_run_ends_unlocked_and_resumes_exactly(tmp_path):
     b = jax.tree.leaves(policy.load(cut).params)
     for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
-    assert [_deterministic(r) for r in _rows(cut)] == [_deterministic(r) for r in rows]
+    assert [deterministic(r) for r in metrics_rows(cut)] == [deterministic(r) for r in rows]
     # the fade acts on the physics: until it begins the run is the unfaded one's, then not
     held = tmp_path / "held"
     train.train(spec.model_copy(update={"lock_fade": None}), held, steps=256, **quiet)
-    plain = [_deterministic(r) for r in _rows(held)]
-    faded = [{k: v for k, v in _deterministic(r).items() if not k.startswith("Locks/")}
+    plain = [deterministic(r) for r in metrics_rows(held)]
+    faded = [{k: v for k, v in deterministic(r).items() if not k.startswith("Locks/")}
              for r in rows]
     assert faded[:2] == plain[:2] and faded[2:] != plain[2:]
 
@@ -341,11 +334,11 @@ def test_a_fading_run_on_mjx_fades_and_resumes_exactly(tmp_path):
                  progress=lambda line: None)
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     train.train(spec, whole, steps=256, **quiet)
-    rows = _rows(whole)
+    rows = metrics_rows(whole)
     assert [r[STRENGTH_KEY] for r in rows] == [1.0, 1.0, 0.5, 0.0]
     train.train(spec, cut, steps=256, stop_at=128, **quiet)
     train.train(spec, cut, resume=True, **quiet)
     for x, y in zip(jax.tree.leaves(policy.load(whole).params),
                     jax.tree.leaves(policy.load(cut).params), strict=True):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
-    assert [_deterministic(r) for r in _rows(cut)] == [_deterministic(r) for r in rows]
+    assert [deterministic(r) for r in metrics_rows(cut)] == [deterministic(r) for r in rows]

@@ -1,7 +1,6 @@
 """``anima train``: it learns, it resumes exactly, it refuses to mix runs."""
 
 import dataclasses
-import json
 import os
 import signal
 import subprocess
@@ -19,6 +18,8 @@ from anima import train
 from anima.cli import main
 from anima.env import Env, hold_pose_action
 from anima.ppo import checkpoint, schedule
+
+from _runs import deterministic, metrics_rows
 
 ROOT = Path(__file__).parent.parent
 
@@ -81,15 +82,6 @@ def _params(run_dir):
     return jax.tree.leaves(policy.load(run_dir).params)
 
 
-def _rows(run_dir):
-    return [json.loads(line) for line in (Path(run_dir) / "metrics.jsonl").read_text().splitlines()]
-
-
-def _deterministic(row):
-    return {k: v for k, v in row.items()
-            if not (k.startswith("Perf/") or k in ("wall_time", "elapsed_s"))}
-
-
 # -- it learns ---------------------------------------------------------------------
 
 @pytest.mark.slow
@@ -105,7 +97,7 @@ def test_reaching_hands_learn_to_halve_the_tracking_error(tmp_path):
     untrained = mae(policy.init(spec, out["config"].hidden, seed=0))
     trained = mae(policy.load(tmp_path / "run"))
     assert trained <= 0.5 * untrained, (trained, untrained)
-    rows = _rows(tmp_path / "run")
+    rows = metrics_rows(tmp_path / "run")
     assert rows[-1]["Tracking/LeftHand"] < rows[0]["Tracking/LeftHand"]
 
 
@@ -119,7 +111,7 @@ def test_run_directory_holds_the_snapshot_checkpoints_events_and_metrics(tmp_pat
     assert spec_lib.dump(spec_lib.load(run / "spec.yaml")) == spec_lib.dump(spec)
     assert checkpoint.list_steps(run / "checkpoints") == [128, 192]  # the last 2 kept
     assert list(run.glob("events.out.tfevents.*"))
-    rows = _rows(run)
+    rows = metrics_rows(run)
     assert [r["step"] for r in rows] == [64, 128, 192]
     names = ["Environment/Cumulative Reward", "Environment/Episode Length", "Policy/Entropy",
              "Policy/Learning Rate", "Policy/Value Estimate", "Losses/Policy Loss",
@@ -153,9 +145,9 @@ def test_interrupted_and_resumed_run_equals_an_uninterrupted_one(tmp_path):
     assert second["step"] == 256 and not second["stopped"]
     for a, b in zip(_params(whole), _params(cut), strict=True):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
-    rows_whole, rows_cut = _rows(whole), _rows(cut)
+    rows_whole, rows_cut = metrics_rows(whole), metrics_rows(cut)
     assert [r["step"] for r in rows_cut] == [64, 128, 192, 256]
-    assert [_deterministic(r) for r in rows_cut] == [_deterministic(r) for r in rows_whole]
+    assert [deterministic(r) for r in rows_cut] == [deterministic(r) for r in rows_whole]
 
 
 @pytest.mark.slow
@@ -169,7 +161,7 @@ def test_resume_skips_a_corrupt_checkpoint_naming_it(tmp_path, capsys):
     out = train.train(spec, run, resume=True, steps=192, **quiet)
     assert out["step"] == 192
     assert newest.name in capsys.readouterr().err
-    assert [r["step"] for r in _rows(run)] == [64, 128, 192]
+    assert [r["step"] for r in metrics_rows(run)] == [64, 128, 192]
 
 
 @pytest.mark.slow
@@ -194,7 +186,7 @@ def test_a_run_extended_to_more_steps_keeps_its_step_size(tmp_path):
         run = tmp_path / f"kl{kl_target}"
         train.train(spec, run, steps=128, **quiet)
         train.train(spec, run, resume=True, steps=256, **quiet)
-        lrs = [r["Policy/Learning Rate"] for r in _rows(run)]
+        lrs = [r["Policy/Learning Rate"] for r in metrics_rows(run)]
         # the first iteration after the resume starts at step 128 of 256 (decay 0.5). The
         # adaptive run ended with a step size of 0 (its decay reached 0), so it restarts at
         # the schedule's floor instead of its grown factor; the fixed schedule recomputes
@@ -229,7 +221,7 @@ def test_sigint_checkpoints_and_exits_cleanly_then_resume_continues(tmp_path):
                                  "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0"})
     try:
         deadline = time.monotonic() + 120
-        while not (run / "metrics.jsonl").exists() or len(_rows(run)) < 2:
+        while not (run / "metrics.jsonl").exists() or len(metrics_rows(run)) < 2:
             assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
             time.sleep(0.2)
         proc.send_signal(signal.SIGINT)
@@ -244,7 +236,7 @@ def test_sigint_checkpoints_and_exits_cleanly_then_resume_continues(tmp_path):
     assert main(["train", str(spec_file), "--run-dir", str(run), "--resume",
                  "--steps", str(done + 64)]) == 0
     assert checkpoint.list_steps(run / "checkpoints")[-1] == done + 64
-    reported = [r["step"] for r in _rows(run)]
+    reported = [r["step"] for r in metrics_rows(run)]
     assert reported == list(range(64, done + 65, 64))  # continued, nothing repeated
 
 
