@@ -8,11 +8,15 @@ export JAX_PLATFORMS ?= cpu
 # Debian packages for offscreen rendering (EGL, with OSMesa as the fallback)
 RENDER_DEBS := libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgbm1 libosmesa6
 
-# The studio page (anima/studio/web, TypeScript + Vite) builds into anima/studio/static.
+# The studio page (anima/studio/web, TypeScript + Vite) builds into anima/studio/static;
+# the exported page (`anima export RUN --web OUT`, docs/web-export.md) into
+# anima/studio/static_export.
 WEB        := anima/studio/web
 WEB_OUT    := anima/studio/static/index.html
+WEB_EXPORT_OUT := anima/studio/static_export/index.html
 NODE_STAMP := $(WEB)/node_modules/.installed-$(shell cat $(WEB)/package.json $(WEB)/package-lock.json | cksum | cut -d' ' -f1)
 WEB_SRC    := $(shell find $(WEB)/src $(WEB)/index.html $(WEB)/vite.config.ts $(WEB)/tsconfig.json -type f 2>/dev/null)
+WEB_EXPORT_SRC := $(shell find $(WEB)/src $(WEB)/export $(WEB)/vite.export.config.ts $(WEB)/tsconfig.json -type f 2>/dev/null)
 
 .PHONY: install debs chromium web demo test test-fast bench lock clean
 
@@ -34,7 +38,7 @@ chromium:
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends chromium; \
 	fi
 
-web: $(WEB_OUT)
+web: $(WEB_OUT) $(WEB_EXPORT_OUT)
 
 $(NODE_STAMP): $(WEB)/package.json $(WEB)/package-lock.json
 	@command -v npm >/dev/null || { echo "npm is missing: install Node.js 20+ to build the studio page"; exit 1; }
@@ -43,6 +47,10 @@ $(NODE_STAMP): $(WEB)/package.json $(WEB)/package-lock.json
 
 $(WEB_OUT): $(NODE_STAMP) $(WEB_SRC)
 	npm --prefix $(WEB) run build
+	touch $@
+
+$(WEB_EXPORT_OUT): $(NODE_STAMP) $(WEB_EXPORT_SRC)
+	npm --prefix $(WEB) run build:export
 	touch $@
 
 $(STAMP): pyproject.toml requirements.lock

@@ -269,10 +269,18 @@ def _add_play_command(sub) -> None:
 
 
 def _add_export_command(sub) -> None:
-    p = sub.add_parser("export", help="export a trained policy")
+    p = sub.add_parser("export", help="export a trained policy (ONNX, or a web page)")
     p.add_argument("run_dir")
-    p.add_argument("--onnx", required=True, metavar="FILE")
-    p.set_defaults(func=_delegate("export"))
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--onnx", metavar="FILE", help="the policy as ONNX, and FILE.json")
+    what.add_argument("--web", metavar="OUT", help="a static web page in the folder OUT")
+    p.add_argument("--force", action="store_true", help="--web: replace OUT if not empty")
+    p.set_defaults(func=_export)
+
+
+def _export(args) -> int:
+    """--onnx: anima.export; --web: anima.web_export."""
+    return _delegate("web_export" if args.web is not None else "export")(args)
 
 
 def _add_render_command(sub) -> None:
@@ -295,6 +303,31 @@ def _add_studio_command(sub) -> None:
     p.set_defaults(func=_delegate("studio"))
 
 
+def _add_sweep_command(sub) -> None:
+    p = sub.add_parser("sweep", help="train and evaluate a spec's variants and seeds on Ray "
+                                     "(docs/sweeps.md)")
+    p.add_argument("sweep_file", metavar="SWEEP.yaml")
+    p.add_argument("--address", default=None,
+                   help="join this Ray cluster (default: start a local Ray runtime)")
+    p.add_argument("--storage", default=None, metavar="DIR",
+                   help="the sweep's folder: specs, logs, table; on a cluster a path every "
+                        "node reaches (default runs/sweeps/NAME)")
+    p.add_argument("--runs", default=None, metavar="DIR",
+                   help="where the trials' run directories are (default STORAGE/trials)")
+    p.add_argument("--trials-at-once", type=_int_in(1, MAX_ENVS), default=None, metavar="N",
+                   help="trials trained at once (default: one per core for a local runtime, "
+                        "as many as the cluster's CPUs take with --address)")
+    p.add_argument("--cpus-per-trial", type=_positive_float, default=1.0, metavar="C",
+                   help="the CPUs Ray reserves for each trial (default 1)")
+    p.add_argument("--retries", type=_int_in(0, 100), default=3,
+                   help="times a trial whose worker dies is retried, resuming from its "
+                        "checkpoint (default 3)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="validate the sweep file and every trial's spec, list the trials; "
+                        "train nothing")
+    p.set_defaults(func=_delegate("sweep"))
+
+
 def _add_character_command(sub) -> None:
     from anima.characters.cli import add_command
 
@@ -304,7 +337,8 @@ def _add_character_command(sub) -> None:
 # the subcommands, in the order ``anima --help`` lists them
 _COMMANDS = (_add_labels_command, _add_check_command, _add_character_command,
              _add_bench_command, _add_train_command, _add_eval_command, _add_play_command,
-             _add_export_command, _add_render_command, _add_studio_command)
+             _add_export_command, _add_render_command, _add_studio_command,
+             _add_sweep_command)
 
 
 def build_parser() -> argparse.ArgumentParser:

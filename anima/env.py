@@ -180,6 +180,15 @@ def controls(st: Static, action):
     return full, target, unit[:, st.n_dof:]
 
 
+def fell(st: Static, frame: Frame):
+    """bool [B]: the spec's termination rules end the episode as a fall (the head below
+    ``head_below``, a forbidden ground contact)."""
+    fallen = jnp.zeros(frame.xpos.shape[0], bool)
+    if st.head_below is not None:
+        fallen |= labels_lib.read("HeadHeightRelFeet", frame) < st.head_below
+    return fallen | ((frame.contact * st.forbidden).sum(-1) > 0)
+
+
 def measure(st: Static, state: EnvState, raw, full_action):
     """Everything a control step measures after the physics but the observations:
     labels, targets, reward terms, terminations. Returns (state, StepOut)."""
@@ -195,10 +204,7 @@ def measure(st: Static, state: EnvState, raw, full_action):
     values = jnp.concatenate(
         [jnp.stack(manual, -1) if manual else jnp.zeros((b, 0)), errors], -1)
     terms, r_norm = rewards.evaluate_terms(values, st.term_table)
-    fallen = jnp.zeros(b, bool)
-    if st.head_below is not None:
-        fallen |= labels_lib.read("HeadHeightRelFeet", frame) < st.head_below
-    fallen |= (frame.contact * st.forbidden).sum(-1) > 0
+    fallen = fell(st, frame)
     truncated = (t >= st.max_steps) & ~fallen
     rec = [jnp.reshape(labels_lib.read_record(n, frame), (b, -1)) for n in st.record]
     recorded = jnp.concatenate(rec, -1) if rec else jnp.zeros((b, 0))

@@ -27,9 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from anima.errors import UsageError
+from anima.jaxpr_onnx import IR_VERSION, OPSET, Graph
 
-OPSET = 17
-IR_VERSION = 8  # readable by every onnxruntime since 1.10
 FORMAT = "anima-policy-onnx"
 FORMAT_VERSION = 1
 
@@ -51,27 +50,7 @@ def _dof_ranges(spec) -> tuple[np.ndarray, np.ndarray]:
     return lay.dof_range[:, 0].astype(np.float32), lay.dof_range[:, 1].astype(np.float32)
 
 
-class _Graph:
-    """The nodes and initializers of an ONNX graph being built; every value is named
-    by the node or constant that makes it."""
-
-    def __init__(self):
-        self.initializers, self.nodes = [], []
-
-    def const(self, name: str, value) -> str:
-        from onnx import numpy_helper
-
-        self.initializers.append(numpy_helper.from_array(np.asarray(value), name))
-        return name
-
-    def node(self, op: str, inputs: list[str], output: str, **attrs) -> str:
-        from onnx import helper
-
-        self.nodes.append(helper.make_node(op, inputs, [output], name=output, **attrs))
-        return output
-
-
-def _normalized_obs(g: _Graph, normalizer) -> str:
+def _normalized_obs(g: Graph, normalizer) -> str:
     """obs -> clip((obs - mean) / sqrt(var + eps), -OBS_CLIP, OBS_CLIP)."""
     from anima.ppo.networks import NORM_EPS, OBS_CLIP
 
@@ -83,7 +62,7 @@ def _normalized_obs(g: _Graph, normalizer) -> str:
                            g.const("obs_clip_hi", np.float32(OBS_CLIP))], "obs_normalized")
 
 
-def _mlp(g: _Graph, x: str, layers: list[tuple[np.ndarray, np.ndarray]]) -> str:
+def _mlp(g: Graph, x: str, layers: list[tuple[np.ndarray, np.ndarray]]) -> str:
     """The policy MLP: x @ W + b per layer, swish (x * sigmoid(x)) between layers."""
     for i, (w, b) in enumerate(layers):
         x = g.node("MatMul", [x, g.const(f"dense{i}_kernel", w)], f"dense{i}_matmul")
@@ -94,7 +73,7 @@ def _mlp(g: _Graph, x: str, layers: list[tuple[np.ndarray, np.ndarray]]) -> str:
     return x
 
 
-def _full_actions(g: _Graph, x: str, acts) -> str:
+def _full_actions(g: Graph, x: str, acts) -> str:
     """The policy's reduced action clipped to [-1, 1], expanded by the symmetry layout:
     full = reduced[:, index] * sign (the output "actions")."""
     x = g.node("Clip", [x, g.const("act_lo", np.float32(-1.0)), g.const("act_hi", np.float32(1.0))],
@@ -104,7 +83,7 @@ def _full_actions(g: _Graph, x: str, acts) -> str:
     return g.node("Mul", [x, g.const("expand_sign", acts.sign.astype(np.float32))], "actions")
 
 
-def _pd_commands(g: _Graph, full: str, lo: np.ndarray, hi: np.ndarray, n_dof: int,
+def _pd_commands(g: Graph, full: str, lo: np.ndarray, hi: np.ndarray, n_dof: int,
                  n_full: int) -> None:
     """The outputs "targets" (lo + (a + 1) / 2 * (hi - lo) of the DoF slots, radians) and
     "strengths" ((a + 1) / 2 of the strength slots)."""
@@ -127,7 +106,7 @@ def build_model(pol, doc: str = ""):
     n_dof = pol.spec.character_desc.n_dof
     n_full = pol.actions.full_dim
     lo, hi = _dof_ranges(pol.spec)
-    g = _Graph()
+    g = Graph()
     x = _mlp(g, _normalized_obs(g, pol.normalizer), _dense_layers(pol.params))
     full = _full_actions(g, x, pol.actions)
     _pd_commands(g, full, lo, hi, n_dof, n_full)

@@ -190,6 +190,19 @@ def build(character: Character, *, scene: str = "flat", scene_options: Mapping |
     pose_deg: DoF name -> degrees (missing DoFs 0, values clipped to the range).
     locks: body -> kinds, a subset of ("rotation", "translation").
     """
+    _, m, layout = compose(character, scene=scene, scene_options=scene_options, pose_deg=pose_deg,
+                           locks=locks, sim_dt=sim_dt, root_xy=root_xy)
+    return m, layout
+
+
+def compose(character: Character, *, scene: str = "flat", scene_options: Mapping | None = None,
+            pose_deg: Mapping[str, float] | None = None,
+            locks: Mapping[str, Iterable[str]] | None = None,
+            sim_dt: float = 0.005, root_xy=(0.0, 0.0)
+            ) -> tuple[mujoco.MjSpec, mujoco.MjModel, Layout]:
+    """:func:`build`, with the compiled ``MjSpec`` too (to write the model as MJCF). The
+    model differs from the spec's compilation in the connect locks' world anchors
+    (``eq_data[3:6]``), set after compiling: MJCF cannot state them."""
     if not (np.isfinite(sim_dt) and sim_dt > 0):
         raise ValueError(f"sim_dt must be a positive number of seconds (got {sim_dt!r})")
     if scene not in scenes.SCENES:
@@ -220,7 +233,7 @@ def build(character: Character, *, scene: str = "flat", scene_options: Mapping |
                    for body, _ in phantom_pos}
     layout = _layout(m, character, body_ids, qpos0, lock_map, features, sim_dt, scene,
                      phantom_ids, equality_ids)
-    return m, layout
+    return spec, m, layout
 
 
 def character_spec(character: Character) -> mujoco.MjSpec:
@@ -340,6 +353,7 @@ def _weld_to_phantom(spec, m0, d0, body, bid, solref) -> list[tuple[str, str]]:
     """Rotation only: a weld to a phantom body that can translate, not rotate."""
     ph = spec.worldbody.add_body(name=PHANTOM_PREFIX + body)
     ph.mass = PHANTOM_MASS
+    ph.ipos = [0.0, 0.0, 0.0]  # stated (the default), or MJCF written from the spec drops the inertia
     ph.inertia = [1e-6, 1e-6, 1e-6]
     ph.explicitinertial = True
     ph.gravcomp = 1.0

@@ -248,6 +248,25 @@ def model_description(env) -> dict:
     return describe_model(env.model, data, env.spec.character_desc.bodies)
 
 
+def items(spec) -> list[dict]:
+    """The real-time items a page steers: label, kind, range, generation."""
+    out = [{"label": i.label, "kind": "scalar", "min": i.min, "max": i.max,
+            "generation": i.generation} for i in spec.realtime_info]
+    out += [{"label": p.label, "kind": "position", "min": list(p.min), "max": list(p.max),
+             "generation": p.generation, "horizontal_only": p.horizontal_only}
+            for p in spec.realtime_positions]
+    return out
+
+
+def hello(pol, env) -> dict:
+    """The 'hello' of a live simulation of ``pol`` in ``env``: the model to draw and what
+    can be steered (the studio's Play tab; a web export's page reads the same)."""
+    return {"type": "hello", "ctrl_dt": env.ctrl_dt, "step": int(pol.step),
+            "items": items(pol.spec), "channels": list(env.channel_names),
+            "push": {"impulse_s": PUSH_S, "max_force": MAX_FORCE},
+            **model_description(env)}
+
+
 # -- one live simulation ----------------------------------------------------
 
 class PlaySession:
@@ -425,17 +444,7 @@ class PlaySession:
 
     def hello(self) -> dict:
         """The first message: the model to draw and what can be steered."""
-        items = []
-        for i in self.spec.realtime_info:
-            items.append({"label": i.label, "kind": "scalar", "min": i.min, "max": i.max,
-                          "generation": i.generation})
-        for p in self.spec.realtime_positions:
-            items.append({"label": p.label, "kind": "position", "min": list(p.min), "max": list(p.max),
-                          "generation": p.generation, "horizontal_only": p.horizontal_only})
-        return {"type": "hello", "ctrl_dt": self.dt, "step": int(self.pol.step),
-                "items": items, "channels": list(self.env.channel_names),
-                "push": {"impulse_s": PUSH_S, "max_force": MAX_FORCE},
-                **model_description(self.env)}
+        return hello(self.pol, self.env)
 
     def close(self) -> None:
         """End the session: its Env goes back to the pool (or is closed)."""

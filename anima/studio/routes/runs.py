@@ -1,18 +1,22 @@
 """Training runs (``runs/NAME``): list, start, stop, their metrics over HTTP and a
-WebSocket."""
+WebSocket, and a run's web export as a zip."""
 
 from __future__ import annotations
 
 import asyncio
 import dataclasses
+import shutil
+import tempfile
 from pathlib import Path
 
-from starlette.responses import JSONResponse
+from starlette.background import BackgroundTask
+from starlette.responses import FileResponse, JSONResponse
 from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from anima.studio.routes.bodies import read_body
 from anima.studio.routes.errors import ApiError
+from anima.studio.routes.play import playable_run
 from anima.studio.runs import Busy, MetricsReader, read_rows
 from anima.studio.state import Studio, studio_of
 from anima.studio.workspace import PathRefused
@@ -149,6 +153,42 @@ async def run_metrics(request):
     return JSONResponse({"rows": rows, "since": since, "next": n, "status": studio.runs.status(d.name)})
 
 
+def web_export_zip(studio: Studio, name: str, run_dir: Path) -> tuple[Path, Path]:
+    """(temporary folder, zip in it) of the run's web export (``anima export --web``), built
+    in a hidden folder of the workspace; the caller removes the folder."""
+    from anima import web_export
+    from anima.errors import UsageError
+
+    tmp = Path(tempfile.mkdtemp(prefix=".web-export-", dir=studio.workspace.root))
+    try:
+        folder = web_export.export_web(run_dir, tmp / f"{name}-web")
+        archive = shutil.make_archive(str(tmp / name), "zip", root_dir=tmp, base_dir=folder.name)
+    except UsageError as err:  # a run without a checkpoint, a label the page cannot feed
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise ApiError(409, str(err)) from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return tmp, Path(archive)
+
+
+async def run_web_export(request):
+    """The run's policy as a static web page (a zip of ``anima export --web``'s folder)."""
+    from anima import web_export
+    from anima.errors import UsageError
+
+    studio = studio_of(request)
+    name = request.path_params["name"]
+    run_dir, _ = await asyncio.to_thread(playable_run, studio, name)
+    try:
+        web_export.check_page()
+    except UsageError as err:
+        raise ApiError(404, str(err)) from None
+    tmp, archive = await asyncio.to_thread(web_export_zip, studio, name, run_dir)
+    return FileResponse(archive, media_type="application/zip", filename=f"{name}-web.zip",
+                        background=BackgroundTask(shutil.rmtree, tmp, True))
+
+
 async def refuse_messages(socket: WebSocket) -> None:
     """Until the client leaves: answer anything it sends with an error (never drop it)."""
     while True:
@@ -201,5 +241,6 @@ routes = [
     Route("/api/runs/{name}", run_get),
     Route("/api/runs/{name}/stop", run_stop, methods=["POST"]),
     Route("/api/runs/{name}/metrics", run_metrics),
+    Route("/api/runs/{name}/web-export.zip", run_web_export),
     WebSocketRoute("/ws/runs/{name}/metrics", ws_metrics),
 ]

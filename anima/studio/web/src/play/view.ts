@@ -11,7 +11,7 @@
 
 import type { Api } from "../api";
 import { h } from "../dom";
-import { PlayClient, playUrl, pushForce } from "./client";
+import { PlayClient, type SocketFactory, playUrl, pushForce } from "./client";
 import {
   type Frame,
   type Hello,
@@ -53,6 +53,14 @@ interface ItemPanel {
   value?: HTMLElement;
 }
 
+/** The exported page (src/export) plays one run over a socket of its own. */
+export interface PlayViewOptions {
+  /** Play this run only: no list of runs (and no API calls). */
+  run?: string;
+  /** Opens the play socket (default: a WebSocket to /ws/play/{run} on the page's host). */
+  socket?: SocketFactory;
+}
+
 function setText(el: HTMLElement, text: string): void {
   if (el.textContent !== text) el.textContent = text;
 }
@@ -84,7 +92,7 @@ export class PlayView {
   /** The last frames (about 10 s), without their body poses: for tests and debugging. */
   history: Omit<Frame, "bodies">[] = [];
 
-  constructor(private el: HTMLElement, private api: Api) {
+  constructor(private el: HTMLElement, private api: Api | null, private opts: PlayViewOptions = {}) {
     el.classList.add("play");
     this.runSelect = h("select", { "data-testid": "play-run", onchange: () => this.pick() });
     this.status = h("span", { class: "play-conn", "data-testid": "play-status" }, "no run");
@@ -134,12 +142,16 @@ export class PlayView {
     window.addEventListener("anima-tab", this.onTab);
     window.addEventListener("anima-play-run", this.onPlayRun);
     this.expose();
-    void this.loadRuns();
+    if (opts.run) {
+      bar.firstElementChild?.remove(); // the run picker
+      refresh.remove();
+      this.connect(opts.run);
+    } else void this.loadRuns();
   }
 
   private onTab = (e: Event) => {
     if ((e as CustomEvent).detail === "play") {
-      void this.loadRuns();
+      if (!this.opts.run) void this.loadRuns();
       this.scene?.view.fit();
     }
   };
@@ -177,6 +189,7 @@ export class PlayView {
   // -- runs -------------------------------------------------------------------------
 
   async loadRuns(want?: string): Promise<void> {
+    if (!this.api) return;
     let runs: RunInfo[];
     try {
       runs = await this.api.get<RunInfo[]>("/api/runs");
@@ -229,7 +242,7 @@ export class PlayView {
         this.reconnect.hidden = false;
         this.pauseBtn.disabled = true;
       },
-    });
+    }, { factory: this.opts.socket });
     this.client = client;
   }
 

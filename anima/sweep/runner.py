@@ -1,0 +1,356 @@
+"""``anima sweep``: the driver. It lays out the sweep's folder, submits one Ray task
+per unfinished trial, shows the progress, and writes the table.
+
+Ray core tasks, not Ray Tune: a trial is a subprocess that trains an ordinary run
+directory and checkpoints itself (:mod:`anima.sweep.trial`), so all a sweep needs
+from Ray is placement (one trial per CPU, on any node) and retries when a worker or
+a node dies (``max_retries``; a training killed by a signal raises
+:class:`~anima.sweep.trial.Interrupted`, retried too). Tune would add its own trial
+directories, result syncing and trainable API around that, and its dependencies.
+
+The sweep's folder (``--storage``, default ``runs/sweeps/NAME``; on a cluster, a
+path every node reaches)::
+
+    specs/VARIANT.yaml     each variant's spec, as its trials train it
+    trials/NAME/           each trial's run directory (``--runs DIR`` puts them elsewhere)
+    logs/NAME.log          each trial's training and evaluation output, appended
+    state/NAME.json        each trial's phase and attempt (the progress reads it)
+    table.md, table.json   the results, written at the end
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Callable
+
+from anima.errors import UsageError
+from anima.sweep import file as sweep_file
+from anima.sweep import table as table_lib
+from anima.sweep import trial as trial_lib
+
+DEFAULT_STORAGE = Path("runs") / "sweeps"
+PROGRESS_S = 10.0
+OBJECT_STORE_BYTES = 200 * 1024 * 1024  # a local runtime's: the tasks pass small records
+LOCAL_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"  # "0": Ray's nodes take the loopback address
+
+
+# -- the sweep's folder ----------------------------------------------------------
+
+def prepare(plan: sweep_file.Plan, storage: Path, runs: Path | None = None
+            ) -> list[trial_lib.Record]:
+    """Write each variant's spec into ``storage/specs`` and return the trials' records;
+    UsageError (one line) if a trial's existing run directory belongs to another spec
+    or was trained past the sweep's steps."""
+    from anima import spec as spec_lib
+    from anima.ppo import checkpoint
+
+    storage = storage.resolve()
+    runs = (runs or storage / "trials").resolve()
+    specs = storage / "specs"
+    for folder in (storage, specs, runs, storage / "logs", storage / "state"):
+        checkpoint.make_dir(folder)
+    files = {}
+    for v in plan.variants:
+        path = specs / f"{v.name}.yaml"
+        text = spec_lib.dump(spec_lib.relocated(v.spec, specs)).encode()
+        if not path.is_file() or path.read_bytes() != text:
+            checkpoint.write_atomic(path, text)
+        files[v.name] = path
+    s = plan.sweep
+    evals = tuple((ev.label, ev.options()) for ev in s.evals)
+    check_runs(plan, runs)
+    records = []
+    for t in plan.trials:
+        run = runs / t.name
+        records.append(trial_lib.Record(
+            name=t.name, seed=t.seed, steps=s.steps, spec_file=str(files[t.variant.name]),
+            run_dir=str(run), log=str(storage / "logs" / f"{t.name}.log"),
+            state=str(storage / "state" / f"{t.name}.json"), evals=evals,
+            checkpoint_steps=s.checkpoint_steps, checkpoint_seconds=s.checkpoint_seconds,
+            report_steps=s.report_steps, backend=s.backend))
+    return records
+
+
+def check_runs(plan: sweep_file.Plan, runs: Path) -> None:
+    """The trials' run directories that exist already (an earlier sweep's, or runs of
+    ``benchmarks/results.py compare``) are theirs: trained on the trial's spec, not past
+    the sweep's steps; UsageError (one line) otherwise."""
+    from anima.train import rundir
+
+    for t in plan.trials:
+        run = runs / t.name
+        if (run / "spec.yaml").is_file():
+            try:
+                rundir.check_resume(run, t.variant.spec)
+            except UsageError as err:
+                raise UsageError(f"trial {t.name}: {err}") from None
+        if (done := trial_lib.done_steps(run)) > plan.sweep.steps:
+            raise UsageError(f"trial {t.name}: {run} was trained to {done:,} steps, more than "
+                             f"the sweep's steps ({plan.sweep.steps:,}): raise steps, or use "
+                             "another --runs")
+
+
+# -- running it --------------------------------------------------------------------
+
+def _task(rec: trial_lib.Record) -> dict:
+    """What a Ray worker runs for one trial."""
+    return trial_lib.execute(rec)
+
+
+def run(records: list[trial_lib.Record], *, address: str | None = None,
+        trials_at_once: int | None = None, cpus_per_trial: float = 1.0, retries: int = 3,
+        progress_s: float = PROGRESS_S, say: Callable[[str], None] | None = None
+        ) -> tuple[dict, dict]:
+    """Run the unfinished trials on Ray (a local runtime without ``address``); returns
+    ({trial name: result}, {trial name: the one-line reason it failed})."""
+    say = say or (lambda line: print(line, flush=True))
+    results, failed = {}, {}
+    todo = []
+    for rec in records:
+        if (res := trial_lib.finished(rec)) is not None:
+            results[rec.name] = res
+        else:
+            todo.append(rec)
+    if results:
+        say(f"{len(results)} of {len(records)} trials already finished (trained and evaluated)")
+    if not todo:
+        return results, failed
+    if address is None and "ray" not in sys.modules:
+        # a local runtime on the loopback address only: nothing of it is reachable from
+        # the network (Ray's switch for a single-machine runtime, as on macOS)
+        os.environ.setdefault(LOCAL_ONLY, "0")
+    try:
+        import ray
+    except ImportError:
+        raise UsageError("anima sweep needs Ray: pip install 'anima[sweep]' "
+                         "(docs/sweeps.md)") from None
+
+    started_here = not ray.is_initialized()
+    # Ray forks and execs its processes; the driver has imported JAX (the spec checks),
+    # whose warning about fork in a threaded process does not apply to an exec
+    warnings.filterwarnings("ignore", message=r"os\.fork\(\) was called", category=RuntimeWarning)
+    if started_here:
+        if address is None:
+            trials_at_once = trials_at_once or os.cpu_count() or 1
+            ray.init(num_cpus=int(max(1, trials_at_once * cpus_per_trial)),
+                     include_dashboard=False, log_to_driver=False,
+                     object_store_memory=OBJECT_STORE_BYTES)
+            say(f"started a local Ray runtime: {trials_at_once} trial(s) at once")
+        else:
+            ray.init(address=address, log_to_driver=False)
+            cpus = ray.cluster_resources().get("CPU", 0)
+            say(f"joined the Ray cluster at {address}: {len(ray.nodes())} node(s), {cpus:g} CPUs")
+    remote = ray.remote(_task).options(
+        num_cpus=cpus_per_trial, max_retries=retries,
+        retry_exceptions=[trial_lib.Interrupted])
+    watch = Progress(todo, say)
+    pending = list(todo)
+    flight: dict = {}  # ObjectRef -> Record
+    try:
+        while pending or flight:
+            while pending and (trials_at_once is None or len(flight) < trials_at_once):
+                rec = pending.pop(0)
+                flight[remote.remote(rec)] = rec
+            ready, _ = ray.wait(list(flight), num_returns=1, timeout=1.0)
+            for ref in ready:
+                rec = flight.pop(ref)
+                try:
+                    results[rec.name] = ray.get(ref)
+                    watch.finished(rec)
+                except ray.exceptions.RayError as err:
+                    failed[rec.name] = _reason(err)
+                    watch.failed(rec, failed[rec.name])
+            watch.tick(progress_s)
+    except KeyboardInterrupt:
+        say(f"interrupted: stopping {len(flight)} running trial(s) at their next checkpoint "
+            "(run the same command again to continue them)")
+        for ref in flight:
+            ray.cancel(ref)  # the task SIGINTs its training, which checkpoints and exits
+        if flight:  # a cancelled task's result is ready once the task has ended
+            ray.wait(list(flight), num_returns=len(flight), timeout=trial_lib.STOP_WAIT_S)
+        raise
+    finally:
+        if started_here:
+            ray.shutdown()
+    return results, failed
+
+
+def _reason(err: Exception) -> str:
+    """One line for a trial's failure: its own message, or Ray's first line."""
+    cause = getattr(err, "cause", None)
+    if isinstance(cause, (trial_lib.Failed, trial_lib.Interrupted)):
+        return str(cause)
+    lines = [line for line in str(err).splitlines() if line.strip()]
+    return lines[0].strip() if lines else type(err).__name__
+
+
+class Progress:
+    """The console's view of a sweep: trials done, running and failed, each running
+    trial's steps and latest reward (its metrics.jsonl), and the time left."""
+
+    def __init__(self, records: list[trial_lib.Record], say: Callable[[str], None]):
+        self.records, self.say = records, say
+        self.t0 = time.monotonic()
+        self.wall0 = time.time()
+        self.shown = 0.0
+        self.first = {r.name: _last_row(r.run_dir).get("step", 0) for r in records}
+        self.done: set[str] = set()
+        self.bad: set[str] = set()
+        self.attempts: dict[str, int] = {}
+
+    def finished(self, rec: trial_lib.Record) -> None:
+        self.done.add(rec.name)
+        self.say(f"{rec.name}: done")
+
+    def failed(self, rec: trial_lib.Record, reason: str) -> None:
+        self.bad.add(rec.name)
+        self.say(f"{rec.name}: failed: {reason}")
+
+    def tick(self, every: float) -> None:
+        now = time.monotonic()
+        states = {r.name: self._state(r) for r in self.records}
+        for r in self.records:
+            attempt = states[r.name].get("attempt", 0)
+            if attempt > 1 and attempt > self.attempts.get(r.name, 1):
+                self.say(f"{r.name}: attempt {attempt} on {states[r.name].get('host')} "
+                         "(the previous one stopped; resuming from its checkpoint)")
+            self.attempts[r.name] = max(attempt, self.attempts.get(r.name, 1))
+        if now - self.shown < every:
+            return
+        self.shown = now
+        running = [r for r in self.records if r.name not in self.done | self.bad
+                   and states[r.name].get("phase") in ("training", "evaluating")]
+        waiting = len(self.records) - len(self.done) - len(self.bad) - len(running)
+        lines = [f"[{_duration(now - self.t0)}] {len(self.done)}/{len(self.records)} done, "
+                 f"{len(running)} running, {len(self.bad)} failed, {waiting} waiting; "
+                 f"ETA {self._eta(now)}"]
+        for r in running:
+            row = _last_row(r.run_dir)
+            phase = states[r.name]["phase"]
+            what = (f"step {row.get('step', 0):,}/{r.steps:,}" if phase == "training"
+                    else "evaluating")
+            reward = row.get("Environment/Cumulative Reward")
+            extra = f", reward {reward:.2f}" if isinstance(reward, (int, float)) else ""
+            tries = f", attempt {states[r.name]['attempt']}" if states[r.name]["attempt"] > 1 else ""
+            lines.append(f"  {r.name}: {what}{extra}{tries}")
+        self.say("\n".join(lines))
+
+    def _state(self, rec: trial_lib.Record) -> dict:
+        """The trial's state file, if written in this session."""
+        try:
+            state = json.loads(Path(rec.state).read_text())
+        except (OSError, ValueError):
+            return {}
+        return state if state.get("time", 0) >= self.wall0 - 1 else {}
+
+    def _eta(self, now: float) -> str:
+        """From the decisions trained in this session so far."""
+        gained, left = 0, 0
+        for r in self.records:
+            if r.name in self.bad:
+                continue
+            step = r.steps if r.name in self.done else _last_row(r.run_dir).get("step", 0)
+            gained += max(0, step - self.first[r.name])
+            left += max(0, r.steps - step)
+        if not gained:
+            return "–"
+        return _duration(left * (now - self.t0) / gained)
+
+
+def _last_row(run_dir: str) -> dict:
+    """The last complete report of a run's metrics.jsonl ({} without one)."""
+    path = Path(run_dir) / "metrics.jsonl"
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, path.stat().st_size - 65536))
+            lines = f.read().decode(errors="replace").splitlines()
+    except OSError:
+        return {}
+    for line in reversed(lines):
+        try:
+            return json.loads(line)
+        except ValueError:
+            continue
+    return {}
+
+
+def _duration(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else \
+        f"{s // 60}m{s % 60:02d}s" if s >= 60 else f"{s}s"
+
+
+# -- the table ----------------------------------------------------------------------
+
+def table(plan: sweep_file.Plan, results: dict, failed: dict) -> dict:
+    """table.json: per variant, per evaluation, each headline number's mean and spread
+    over the seeds and every seed's value (None for a trial that did not finish)."""
+    s = plan.sweep
+    out = {"sweep": plan.name, "steps": s.steps, "seeds": len(s.seeds),
+           "seed_ids": list(s.seeds),
+           "evals": {ev.label: ev.options() for ev in s.evals}, "variants": {}}
+    for v in plan.variants:
+        trials = [t for t in plan.trials if t.variant is v]
+        entry = {"spec": v.base, "set": v.values, "trials": [t.name for t in trials],
+                 "missing": [t.name for t in trials if t.name not in results], "evals": {}}
+        for ev in s.evals:
+            rows = [table_lib.headline(results[t.name]["evals"][ev.label])
+                    if t.name in results else None for t in trials]
+            entry["evals"][ev.label] = table_lib.summarize_rows(rows)
+        out["variants"][v.name] = entry
+    out["failed"] = sorted(failed)
+    return out
+
+
+def write_table(storage: Path, tab: dict) -> str:
+    from anima.ppo import checkpoint
+
+    text = table_lib.sweep_markdown(tab)
+    checkpoint.write_atomic(storage / "table.json", (json.dumps(tab, indent=2) + "\n").encode())
+    checkpoint.write_atomic(storage / "table.md", text.encode())
+    return text
+
+
+# -- the command ----------------------------------------------------------------------
+
+def cli(args) -> int:
+    """``anima sweep SWEEP.yaml [--address A] [--storage DIR] [--runs DIR] [...]``."""
+    plan = sweep_file.load(args.sweep_file)
+    storage = Path(args.storage) if args.storage else DEFAULT_STORAGE / plan.name
+    runs = Path(args.runs) if args.runs else None
+    if args.dry_run:
+        return _dry_run(plan, storage, runs)
+    records = prepare(plan, storage, runs)
+    print(f"sweep {plan.name}: {len(plan.variants)} variant(s) x {len(plan.sweep.seeds)} "
+          f"seed(s) = {len(records)} trials of {plan.sweep.steps:,} steps, "
+          f"{len(plan.sweep.evals)} eval(s) each; in {storage}", flush=True)
+    results, failed = run(records, address=args.address, trials_at_once=args.trials_at_once,
+                          cpus_per_trial=args.cpus_per_trial, retries=args.retries)
+    text = write_table(storage.resolve(), table(plan, results, failed))
+    print(text, end="")
+    print(f"wrote {storage / 'table.md'} and {storage / 'table.json'}")
+    if failed:
+        print(f"{len(failed)} trial(s) failed: " + "; ".join(
+            f"{k}: {v}" for k, v in failed.items()), file=sys.stderr)
+        return 1
+    return 0
+
+
+def _dry_run(plan: sweep_file.Plan, storage: Path, runs: Path | None) -> int:
+    runs = runs or storage / "trials"
+    check_runs(plan, runs)
+    print(f"{plan.path}: ok: {len(plan.trials)} trials of {plan.sweep.steps:,} steps "
+          f"into {runs}")
+    for t in plan.trials:
+        values = ", ".join(f"{k}={v}" for k, v in t.variant.values.items())
+        state = ("trained" if trial_lib.done_steps(runs / t.name) >= plan.sweep.steps
+                 else "started" if (runs / t.name / "spec.yaml").is_file() else "new")
+        print(f"  {t.name}: {t.variant.base}" + (f" ({values})" if values else "")
+              + f", seed {t.seed}: {state}")
+    print("  evals: " + "; ".join(ev.label for ev in plan.sweep.evals))
+    return 0
