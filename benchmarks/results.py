@@ -5,9 +5,7 @@
     python benchmarks/results.py plot  NAME [NAME ...] [--runs DIR] [--out docs/results]
     python benchmarks/results.py ship  NAME [NAME ...] [--runs DIR]
     python benchmarks/results.py report NAME [NAME ...] [--out docs/results]
-    python benchmarks/results.py compare NAME [NAME ...] --seeds 3 --steps N [--runs DIR]
     python benchmarks/results.py table docs/results/compare-NAME1-NAME2.json
-    python benchmarks/results.py merge A.json B.json [...] --into C.json
 
 ``train`` runs ``anima train presets/NAME.yaml --run-dir RUNS/NAME`` (resuming
 when the run directory has a checkpoint) and appends the wall time, steps and
@@ -17,17 +15,11 @@ see :func:`sweep_label`) over 16 ten-second episodes and writes OUT/NAME.json.
 ``plot`` draws OUT/NAME.png from metrics.jsonl (reward, episode length, each
 tracking error, each reward term's satisfied fraction). ``ship`` copies the run's
 newest checkpoint, spec and metrics into ``presets/NAME/`` (a run directory
-``anima play`` and the studio open without training). ``compare`` trains each
-preset with seeds 0..K-1 for the same steps (RUNS/compare/NAME-sK, resumed when
-interrupted), evaluates each like ``eval`` and writes OUT/compare-NAME1-NAME2.json
-with every run's numbers and the per-preset mean and spread (each run's eval is
-cached in its eval.json; ``--only-seed K`` trains and evaluates one seed and writes
-no table, so that two workers can fill the runs in parallel; ``--first-seed K``
-runs seeds K..K+N-1, to add seeds to a comparison). NAME is a preset, or
+``anima play`` and the studio open without training). NAME is a preset, or
 a head-to-head variant in benchmarks/variants/NAME.yaml. ``table`` prints a compare
-JSON as a markdown table: mean ± standard deviation over the seeds, then each run.
-``merge`` joins compare JSONs of the same steps and presets (other seeds) into one,
-each run in its file's order, mean and spread over them all.
+JSON (docs/results/compare-*.json) as a markdown table: mean ± standard deviation
+over the seeds, then each run. Head-to-heads (several presets, several seeds) are
+``anima sweep`` files in benchmarks/sweeps/ (docs/sweeps.md).
 """
 
 from __future__ import annotations
@@ -92,7 +84,7 @@ def cmd_eval(args) -> int:
             rows = [json.loads(line) for line in walls.read_text().splitlines() if line.strip()]
             result["training_wall_s"] = sum(r["wall_s"] for r in rows)
             result["training_cores"] = rows[-1]["cores"]
-        elif (_run_dir(args, name) / "metrics.jsonl").exists():  # a compare run: no wall.jsonl
+        elif (_run_dir(args, name) / "metrics.jsonl").exists():  # a sweep's trial: no wall.jsonl
             last = (_run_dir(args, name) / "metrics.jsonl").read_text().splitlines()[-1]
             result["training_wall_s"] = json.loads(last)["elapsed_s"]
             result["training_cores"] = os.cpu_count()
@@ -169,104 +161,6 @@ def cmd_ship(args) -> int:
         size = sum(p.stat().st_size for p in dest.rglob("*") if p.is_file())
         print(f"{name}: shipped {ckpts[-1].name} to {dest} ({size / 1e6:.1f} MB)")
     return 0
-
-
-def _headline(result: dict) -> dict:
-    """The numbers a head-to-head compares, from one eval result."""
-    row = {"fall_rate": result["fall_rate"], "episode_s": result["mean_episode_seconds"]}
-    row.update({f"mae/{k}": v["mae"] for k, v in result["tracking"].items()})
-    if "sweep" in result:
-        row["sweep_worst_mae"] = result["sweep"]["worst_mae"]
-        row["sweep_mean_mae"] = result["sweep"]["mean_mae"]
-    for k, v in (result.get("means") or {}).items():
-        row[f"mean/{k}"] = v
-    gait = result.get("gait") or {}
-    for k in ("contact_correlation", "lead_consistency", "phase_offset", "flight_fraction",
-              "step_time_asymmetry", "step_length_asymmetry"):
-        row[k] = gait.get(k)
-    return row
-
-
-def cmd_compare(args) -> int:
-    runs = Path(args.runs) / "compare"
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    seeds = (range(args.first_seed, args.first_seed + args.seeds) if args.only_seed is None
-             else [args.only_seed])
-    table: dict = {"steps": args.steps, "seeds": len(seeds), "seed_ids": list(seeds),
-                   "presets": {}}
-    for name in args.names:
-        rows = []
-        for seed in seeds:
-            run = runs / f"{name}-s{seed}"
-            done = run / "done"  # holds the steps trained to
-            if not done.exists() or (args.steps or 0) > _done_steps(done):
-                if _train_one(name, run, args.steps, seed) != 0:
-                    return 1
-                done.write_text(f"{args.steps or 0}\n")
-            res = _eval_cached(name, run, args.episodes)
-            if res is None:
-                return 1
-            rows.append(_headline(res))
-        if args.only_seed is not None:
-            continue
-        keys = sorted({k for r in rows for k in r})
-        table["presets"][name] = _summarize({k: [r.get(k) for r in rows] for k in keys})
-    if args.only_seed is not None:
-        return 0
-    path = out / f"compare-{'-'.join(args.names)}.json"
-    path.write_text(json.dumps(table, indent=2) + "\n")
-    print(f"wrote {path}")
-    return 0
-
-
-def _summarize(runs: dict[str, list]) -> dict:
-    """Per key: mean and spread over the runs with a value, and every run (None where
-    that seed has no value, so that each run keeps its seed's place)."""
-    import numpy as np
-
-    summary = {}
-    for k, row in runs.items():
-        vals = [v for v in row if v is not None]
-        if vals:
-            summary[k] = {"mean": float(np.mean(vals)), "std": float(np.std(vals)), "runs": row}
-    return summary
-
-
-def cmd_merge(args) -> int:
-    """Join compare JSONs of the same steps and presets (other seeds) into ARGS.INTO."""
-    if not args.into:
-        print("merge: --into: give the JSON file to write", file=sys.stderr)
-        return 2
-    tables = [json.loads(Path(n).read_text()) for n in args.names]
-    first = tables[0]
-    for name, t in zip(args.names[1:], tables[1:]):
-        if t["steps"] != first["steps"] or list(t["presets"]) != list(first["presets"]):
-            print(f"merge: {name}: steps and presets must match {args.names[0]}'s "
-                  f"({first['steps']}, {', '.join(first['presets'])})", file=sys.stderr)
-            return 2
-    seed_ids = [s for t in tables for s in t.get("seed_ids", range(t["seeds"]))]
-    if len(set(seed_ids)) != len(seed_ids):
-        print(f"merge: seed_ids: each seed may appear in one file only (got {seed_ids})",
-              file=sys.stderr)
-        return 2
-    merged: dict = {"steps": first["steps"], "seeds": len(seed_ids), "seed_ids": seed_ids,
-                    "presets": {}}
-    for preset in first["presets"]:
-        keys = sorted({k for t in tables for k in t["presets"][preset]})
-        runs = {k: [v for t in tables
-                    for v in t["presets"][preset].get(k, {"runs": [None] * t["seeds"]})["runs"]]
-                for k in keys}
-        merged["presets"][preset] = _summarize(runs)
-    Path(args.into).write_text(json.dumps(merged, indent=2) + "\n")
-    print(f"wrote {args.into}")
-    return 0
-
-
-def _done_steps(done: Path) -> int:
-    """The steps a compare run was trained to (0 for a marker written before it said)."""
-    text = done.read_text().strip()
-    return int(text) if text.isdigit() else 0
 
 
 def _train_one(name: str, run: Path, steps, seed) -> int:
@@ -406,43 +300,11 @@ def _bar(name: str, r: dict):
 
 
 # (key, what it is, format) of the rows ``table`` prints, in this order
-TABLE_ROWS = (
-    ("sweep_mean_mae", "speed MAE over the sweep, mean (m/s)", "{:.3f}"),
-    ("sweep_worst_mae", "speed MAE over the sweep, worst value (m/s)", "{:.3f}"),
-    ("mae/CoMVelX", "speed MAE (m/s)", "{:.3f}"),
-    ("fall_rate", "falls (fraction of finished episodes)", "{:.2f}"),
-    ("episode_s", "mean episode (s)", "{:.1f}"),
-    ("mean/CoMVelX", "forward speed (m/s)", "{:.2f}"),
-    ("mean/HeadHeightRelFeet", "head height above the feet (m)", "{:.2f}"),
-    ("mean/TorsoUpright", "torso uprightness (cos of tilt)", "{:.2f}"),
-    ("mean/ArmAngVelSumMag", "arm angular speed (rad/s, 4 segments)", "{:.1f}"),
-    ("mean/AngVelSumMag", "whole-body angular speed (rad/s)", "{:.1f}"),
-    ("contact_correlation", "L/R foot-contact correlation", "{:+.2f}"),
-    ("phase_offset", "touchdown phase offset (0.5 alternating, 0 together)", "{:.2f}"),
-    ("lead_consistency", "lead consistency (1: the same foot lands first every stride)", "{:.2f}"),
-    ("flight_fraction", "time with both feet off the ground (fraction)", "{:.2f}"),
-    ("step_time_asymmetry", "step-time asymmetry L/R (0: symmetric)", "{:.2f}"),
-    ("step_length_asymmetry", "step-length asymmetry L/R (0: symmetric, 2: opposite signs)", "{:.2f}"),
-)
-
-
 def cmd_table(args) -> int:
     """A markdown head-to-head table (mean ± std over seeds, then each run) from a compare JSON."""
-    table = json.loads(Path(args.names[0]).read_text())
-    names = list(table["presets"])
-    print(f"| {table['steps']:,} decisions, {table['seeds']} seeds | " + " | ".join(names) + " |")
-    print("| --- |" + " ---: |" * len(names))
-    for key, what, fmt in TABLE_ROWS:
-        cells = []
-        for name in names:
-            row = table["presets"][name].get(key)
-            if row is None:
-                cells.append("–")
-                continue
-            runs = ", ".join("–" if v is None else fmt.format(v) for v in row["runs"])
-            cells.append(f"{fmt.format(row['mean'])} ± {row['std']:.2g} ({runs})")
-        if any(c != "–" for c in cells):
-            print(f"| {what} | " + " | ".join(cells) + " |")
+    from anima.sweep.table import head_to_head
+
+    print(head_to_head(json.loads(Path(args.names[0]).read_text())))
     return 0
 
 
@@ -470,8 +332,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     for cmd, fn in (("train", cmd_train), ("eval", cmd_eval), ("plot", cmd_plot),
-                    ("ship", cmd_ship), ("compare", cmd_compare), ("report", cmd_report),
-                    ("table", cmd_table), ("merge", cmd_merge)):
+                    ("ship", cmd_ship), ("report", cmd_report), ("table", cmd_table)):
         q = sub.add_parser(cmd)
         q.add_argument("names", nargs="+")
         q.add_argument("--runs", default=str(ROOT / "runs" / "results"))
@@ -479,13 +340,6 @@ def main(argv=None) -> int:
         q.add_argument("--steps", type=int, default=None)
         q.add_argument("--seed", type=int, default=None)
         q.add_argument("--episodes", type=int, default=16)
-        q.add_argument("--seeds", type=int, default=3)
-        q.add_argument("--only-seed", type=int, default=None,
-                       help="compare: train and evaluate this one seed only (no table), "
-                            "so that several workers can share the runs")
-        q.add_argument("--first-seed", type=int, default=0,
-                       help="compare: run seeds K..K+N-1 (to add seeds to a comparison)")
-        q.add_argument("--into", default=None, help="merge: the JSON file to write")
         q.set_defaults(func=fn)
     args = p.parse_args(argv)
     return args.func(args)

@@ -8,7 +8,11 @@ end-to-end tests) and read the page's own counters (window.__anima.counters()):
   and the frames it draws per second, over MEASURE_S after WARMUP_S;
 - flat out: in manual mode (?manual=1), the page's step(n) timed: how many simulated
   seconds per wall second the engine (MuJoCo WASM + ONNX Runtime Web, in its worker)
-  could run, the drawing included.
+  could run, the drawing included;
+- the studio, for the same preset: `anima studio` on a fresh workspace (which copies
+  the shipped presets into its runs/), its play socket read for MEASURE_S after
+  WARMUP_S: the simulated seconds per wall second it streams and its frames per second
+  (the physics and the policy in the Python server; the page only draws).
 
     .venv/bin/python benchmarks/web_export_speed.py [--presets velocity-run squat hands]
         [--out DIR] [--seconds 10]
@@ -92,6 +96,53 @@ def measure(browser, origin: str, name: str, seconds: float) -> dict:
             "fps": round(fps, 1), "flat_out_speed": round(FLAT_OUT_STEPS * dt / t, 2)}
 
 
+def studio_figures(names: list[str], seconds: float) -> dict[str, dict]:
+    """The studio's play socket per preset: simulated s per wall s and frames per second."""
+    import asyncio
+    import socket
+    import urllib.request
+
+    import websockets
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    origin = f"http://127.0.0.1:{port}"
+    with tempfile.TemporaryDirectory() as ws:
+        proc = subprocess.Popen([sys.executable, "-m", "anima.cli", "studio", "--workspace", ws,
+                                 "--port", str(port)], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, env={**os.environ, "JAX_PLATFORMS": "cpu"})
+        try:
+            for _ in range(600):
+                try:
+                    urllib.request.urlopen(origin + "/api", timeout=2)
+                    break
+                except OSError:
+                    time.sleep(0.5)
+
+            async def one(name: str) -> dict:
+                async with websockets.connect(f"ws://127.0.0.1:{port}/ws/play/{name}",
+                                              origin=origin, max_size=None) as sock:
+                    frames = []
+                    t_end = None
+                    while t_end is None or time.perf_counter() < t_end:
+                        msg = json.loads(await sock.recv())
+                        if msg["type"] == "hello":
+                            t_end = time.perf_counter() + WARMUP_S + seconds
+                        elif msg["type"] == "frame" and time.perf_counter() > t_end - seconds:
+                            frames.append((time.perf_counter(), msg["t"]))
+                wall = frames[-1][0] - frames[0][0]
+                # a frame's t is its episode's: a reset starts it again
+                simulated = sum(max(0.0, b[1] - a[1]) for a, b in zip(frames, frames[1:]))
+                return {"real_time_speed": round(simulated / wall, 3),
+                        "fps": round((len(frames) - 1) / wall, 1)}
+
+            return {name: asyncio.run(one(name)) for name in names}
+        finally:
+            proc.terminate()
+            proc.wait(timeout=60)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--presets", nargs="+", default=["velocity-run", "squat", "hands"])
@@ -117,6 +168,11 @@ def main(argv=None) -> int:
                       flush=True)
             browser.close()
         server.shutdown()
+    for name, fig in studio_figures(args.presets, args.seconds).items():
+        row = next(r for r in rows if r["preset"] == name)
+        row["studio"] = fig
+        print(f"{name} in the studio: {fig['real_time_speed']:.2f} simulated s per wall s at "
+              f"{fig['fps']:.1f} frames streamed/s", flush=True)
     print(json.dumps({"cpus": os.cpu_count(), "chromium": CHROMIUM, "presets": rows}, indent=2))
     return 0
 

@@ -59,35 +59,3 @@ def test_table_prints_mean_spread_and_every_run(results, tmp_path, capsys):
     # a seed without a value keeps its place, so each run reads against its seed
     assert "| touchdown phase offset (0.5 alternating, 0 together) | 0.44 ± 0 (–, 0.44) |" in out
     assert not any("speed MAE" in line for line in out)  # rows without data are left out
-
-
-def test_merge_joins_seeds_and_recomputes_the_spread(results, tmp_path, capsys):
-    def table(seed_ids, corr, arm=None):
-        preset = {"contact_correlation": {"mean": 0, "std": 0, "runs": corr}}
-        if arm is not None:
-            preset["mean/ArmAngVelSumMag"] = {"mean": 0, "std": 0, "runs": arm}
-        return {"steps": 6000000, "seeds": len(seed_ids), "seed_ids": seed_ids,
-                "presets": {"velocity-run": preset}}
-
-    a, b = tmp_path / "a.json", tmp_path / "b.json"
-    a.write_text(json.dumps(table([0, 1, 2], [-0.2, -0.4, -0.3], arm=[40.0, 50.0, 60.0])))
-    b.write_text(json.dumps(table([3, 4], [-0.1, -0.5])))  # b has no arm row
-    into = tmp_path / "c.json"
-    assert results.main(["merge", str(a), str(b), "--into", str(into)]) == 0
-    c = json.loads(into.read_text())
-    assert c["seeds"] == 5 and c["seed_ids"] == [0, 1, 2, 3, 4]
-    corr = c["presets"]["velocity-run"]["contact_correlation"]
-    assert corr["runs"] == [-0.2, -0.4, -0.3, -0.1, -0.5]
-    assert corr["mean"] == pytest.approx(-0.3) and corr["std"] == pytest.approx(0.02 ** 0.5)
-    arm = c["presets"]["velocity-run"]["mean/ArmAngVelSumMag"]
-    assert arm["runs"] == [40.0, 50.0, 60.0, None, None] and arm["mean"] == pytest.approx(50.0)
-    # other steps cannot be merged: one line naming the file and the rule, exit 2
-    other = tmp_path / "other.json"
-    other.write_text(json.dumps(dict(table([3], [-0.1]), steps=3000000)))
-    capsys.readouterr()
-    assert results.main(["merge", str(a), str(other), "--into", str(into)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith(f"merge: {other}: steps and presets must match") and "\n" not in err
-    # the same seed twice would count one run as two
-    assert results.main(["merge", str(a), str(a), "--into", str(into)]) == 2
-    assert "each seed may appear in one file only" in capsys.readouterr().err

@@ -1,8 +1,6 @@
 """``anima sweep``: the sweep file's rules and expansion, the table, finished trials
 skipped, and a real Ray cluster that loses a worker mid-trial."""
 
-import importlib.util
-import io
 import json
 import os
 import signal
@@ -10,7 +8,6 @@ import subprocess
 import sys
 import threading
 import time
-from contextlib import redirect_stdout
 from pathlib import Path
 
 import jax
@@ -213,31 +210,6 @@ def test_headline_and_summary_by_hand():
     assert s["contact_correlation"] == {"mean": -0.5, "std": 0.0, "runs": [-0.5, None, None]}
     assert "lead_consistency" not in s  # no seed has one
     assert table.cell(s["fall_rate"], "{:.2f}") == "0.25 ± 0.25 (0.00, –, 0.50)"
-
-
-def _results_script():
-    spec = importlib.util.spec_from_file_location("results", ROOT / "benchmarks" / "results.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_head_to_head_prints_what_results_table_prints(tmp_path):
-    """benchmarks/results.py's compare table, from the pieces it will import from here."""
-    results = _results_script()
-    runs = {name: [table.headline(_result(f, m, c)) for f, m, c in rows] for name, rows in {
-        "a": [(0.1, 0.3, -0.2), (0.2, 0.5, None)], "b": [(0.0, 0.2, -0.6), (0.4, 0.1, -0.1)]}.items()}
-    compare = {"steps": 6_000_000, "seeds": 2, "seed_ids": [0, 1],
-               "presets": {n: table.summarize_rows(rows) for n, rows in runs.items()}}
-    assert compare["presets"]["a"] == results._summarize(
-        {k: [r.get(k) for r in runs["a"]] for k in sorted({k for r in runs["a"] for k in r})})
-    assert results._headline(_result(0.1, 0.3, -0.2)) == table.headline(_result(0.1, 0.3, -0.2))
-    path = tmp_path / "compare.json"
-    path.write_text(json.dumps(compare))
-    printed = io.StringIO()
-    with redirect_stdout(printed):
-        results.cmd_table(type("Args", (), {"names": [str(path)]}))
-    assert table.head_to_head(compare) + "\n" == printed.getvalue()
 
 
 # -- finished trials: skipped, and runs trained elsewhere adopted -------------------

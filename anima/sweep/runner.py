@@ -77,8 +77,8 @@ def prepare(plan: sweep_file.Plan, storage: Path, runs: Path | None = None
 
 
 def check_runs(plan: sweep_file.Plan, runs: Path) -> None:
-    """The trials' run directories that exist already (an earlier sweep's, or runs of
-    ``benchmarks/results.py compare``) are theirs: trained on the trial's spec, not past
+    """The trials' run directories that exist already (an earlier sweep's, or runs trained
+    elsewhere into the same names) are theirs: trained on the trial's spec, not past
     the sweep's steps; UsageError (one line) otherwise."""
     from anima.train import rundir
 

@@ -4,8 +4,8 @@
 :func:`summarize` gives each one's mean and spread over seeds (keeping every seed's
 value in its place), :func:`head_to_head` is the markdown of a compare table (columns:
 the variants) and :func:`sweep_markdown` the tables of a sweep: one per variant (a
-column per evaluation), then one head-to-head per evaluation. ``benchmarks/results.py``
-``compare`` and ``table`` write and print the same compare tables.
+column per evaluation), then one head-to-head per evaluation; ``benchmarks/results.py
+table`` prints the compare tables of docs/results/ with it.
 """
 
 from __future__ import annotations

@@ -14,8 +14,7 @@ and a worker that dies takes only that process with it:
 - a retried trial waits for the previous attempt's process to let go of the run's
   ``train.lock``, then resumes from the newest checkpoint (``--resume`` semantics:
   the same step count, schedule and random streams);
-- a finished training leaves ``RUN/done`` holding its steps (as
-  ``benchmarks/results.py compare`` does); each evaluation is cached in
+- a finished training leaves ``RUN/done`` holding its steps; each evaluation is cached in
   ``RUN/evals/KEY.json``, keyed by its options and valid for the checkpoint it read.
 
 A training process killed by a signal raises :class:`Interrupted` (Ray retries it);

@@ -280,3 +280,26 @@ def test_the_folder_is_self_contained_and_small(site, web):
     assert not outside, outside
     assert web.evaluate("window.__anima.mujoco") == "3.14.0"
     assert not web.errors, web.errors
+
+
+# -- the studio's button --------------------------------------------------------------------
+
+def test_studio_button_downloads_the_runs_web_page_as_a_zip(page, studio, tmp_path):
+    """The Training tab's "Export web page" on a shipped run (hands, copied into the studio's
+    runs/) downloads NAME-web.zip: the folder `anima export --web` writes."""
+    import zipfile
+
+    page.get_by_test_id("tab-training").click()
+    button = page.get_by_test_id("run-web-export-hands")
+    button.wait_for()
+    with page.expect_download(timeout=LOAD_MS) as download:
+        button.click()
+    path = tmp_path / "hands-web.zip"
+    download.value.save_as(path)
+    assert download.value.suggested_filename == "hands-web.zip"
+    names = set(zipfile.ZipFile(path).namelist())
+    for member in ("index.html", "policy.onnx", "anima-web.json", "scene.xml"):
+        assert f"hands-web/{member}" in names, sorted(names)[:20]
+    manifest = json.loads(zipfile.ZipFile(path).read("hands-web/anima-web.json"))
+    assert manifest["format"] == "anima-web"
+    assert page.console_errors == []

@@ -32,12 +32,7 @@ export class Api {
         init.body = JSON.stringify(body);
       }
     }
-    let res: Response;
-    try {
-      res = await fetch(this.base + path, init);
-    } catch (err) {
-      throw new ApiError(0, `cannot reach the studio server: ${(err as Error).message}`);
-    }
+    const res = await this.fetch(path, init);
     const text = await res.text();
     let data: any = null;
     if (text) {
@@ -52,6 +47,25 @@ export class Api {
       throw new ApiError(res.status, String(d.error ?? res.statusText), d.path ?? null, d.rule ?? null);
     }
     return data as T;
+  }
+
+  private async fetch(path: string, init: RequestInit): Promise<Response> {
+    try {
+      return await fetch(this.base + path, init);
+    } catch (err) {
+      throw new ApiError(0, `cannot reach the studio server: ${(err as Error).message}`);
+    }
+  }
+
+  /** A file the server makes (a download): its bytes, or the API's error as an ApiError. */
+  async blob(path: string): Promise<Blob> {
+    const res = await this.fetch(path, { method: "GET" });
+    if (res.ok) return res.blob();
+    let d: any = {};
+    try {
+      d = JSON.parse(await res.text()) ?? {};
+    } catch { /* not JSON: the status says it */ }
+    throw new ApiError(res.status, String(d.error ?? res.statusText), d.path ?? null, d.rule ?? null);
   }
 
   get<T = any>(path: string): Promise<T> {

@@ -116,7 +116,28 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
     await refreshRuns();
   }
 
-  const rowEls = new Map<string, { tr: HTMLTableRowElement; cells: HTMLElement[]; stop: HTMLButtonElement; resume: HTMLButtonElement }>();
+  const rowEls = new Map<string, { tr: HTMLTableRowElement; cells: HTMLElement[]; stop: HTMLButtonElement; resume: HTMLButtonElement; webPage: HTMLButtonElement }>();
+
+  const exporting = new Set<string>();
+
+  /** The run as a static web page (`anima export --web`), downloaded as NAME-web.zip. */
+  async function exportWebPage(name: string, button: HTMLButtonElement): Promise<void> {
+    exporting.add(name);
+    button.disabled = true;
+    say(`exporting ${name} as a web page...`);
+    try {
+      const zip = await api.blob(`/api/runs/${encodeURIComponent(name)}/web-export.zip`);
+      const a = h("a", { href: URL.createObjectURL(zip), download: `${name}-web.zip` });
+      a.click();
+      setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
+      say(`exported ${name}-web.zip: unzip it and serve the folder (docs/web-export.md)`);
+    } catch (err) {
+      say((err as ApiError).message, true);
+    } finally {
+      exporting.delete(name);
+      button.disabled = false;
+    }
+  }
 
   function runRow(name: string) {
     let r = rowEls.get(name);
@@ -134,9 +155,14 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
             .then(() => watch(name));
         },
       }, "Resume");
+      const webPage: HTMLButtonElement = h("button", {
+        "data-testid": `run-web-export-${name}`,
+        title: "the trained character as a static web page (a zip)",
+        onclick: () => exportWebPage(name, webPage),
+      }, "Export web page");
       const cells = [0, 1, 2, 3, 4, 5].map(() => h("td"));
-      const tr = h("tr", { "data-testid": `run-row-${name}` }, ...cells, h("td", { class: "actions" }, watchBtn, stop, resume));
-      r = { tr, cells, stop, resume };
+      const tr = h("tr", { "data-testid": `run-row-${name}` }, ...cells, h("td", { class: "actions" }, watchBtn, stop, resume, webPage));
+      r = { tr, cells, stop, resume, webPage };
       rowEls.set(name, r);
     }
     return r;
@@ -171,6 +197,7 @@ export function mount(el: HTMLElement, ctx: Ctx): void {
       el.tr.classList.toggle("watched", r.name === watched);
       el.stop.disabled = r.status !== "running";
       el.resume.disabled = r.status === "running" || !r.has_checkpoint;
+      el.webPage.disabled = !r.has_checkpoint || exporting.has(r.name);
       runsBody.appendChild(el.tr);
     }
     if (watched) void showLog(watched);
