@@ -26,8 +26,6 @@ checkpoint, "eval" per evaluation). A finished run only prints its report.
 sweep file) measures other learner settings; ``anima sweep`` trials can run it.
 """
 
-from __future__ import annotations
-
 import argparse
 import json
 import os
@@ -37,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # results.py beside this file
@@ -131,8 +130,13 @@ def evaluate_checkpoint(run_dir: Path, trial: Trial, spec) -> dict:
 
 
 def judge(name: str, result: dict) -> tuple[str, str, bool | None]:
-    """(the bar, the measured figure, met?) as docs/results.md judges it."""
-    return results._bar(name, result)
+    """(the bar, the measured figure, met?) as docs/results.md judges it. An evaluation
+    without tracking samples (every episode ended within the settling time: its errors
+    read 0) meets no bar."""
+    bar, measured, ok = results._bar(name, result)
+    if ok and not np.any(result.get("tracking_samples", 1)):
+        return bar, f"{measured}; no tracking samples (every episode ended early)", False
+    return bar, measured, ok
 
 
 def read_log(path: Path) -> list[dict]:
@@ -400,6 +404,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
+        from anima.evaluate import SETTLE_S
+
+        if args.seconds <= SETTLE_S:
+            raise UsageError(f"--seconds: must be more than {SETTLE_S:g} s (tracking errors "
+                             f"count after the first {SETTLE_S:g} s of an episode)")
         name, path = spec_file(args.preset)
         trial = Trial(name, path, args.seed, args.every, args.max_steps, dict(args.set),
                       args.episodes, args.seconds)

@@ -143,6 +143,14 @@ def test_report_counts_up_to_the_first_met_evaluation_of_the_current_history(ttb
         in ttb.report_line(out)
 
 
+def test_an_evaluation_without_tracking_samples_meets_no_bar(ttb):
+    sweep = {"label": "CoMVelX", "worst_mae": 0.0, "mean_mae": 0.0, "values": [0.0, 3.0],
+             "mae": [0.0, 0.0]}
+    result = {"tracking": {}, "gait": {}, "means": {}, "fall_rate": 0.0, "sweep": sweep}
+    assert ttb.judge("velocity-run", {**result, "tracking_samples": 40})[2] is True
+    assert ttb.judge("velocity-run", {**result, "tracking_samples": 0})[2] is False
+
+
 def test_set_overrides_a_learner_setting(ttb, tmp_path):
     trial = _trial(ttb, tmp_path, sets={"training.learning_rate": 0.003})
     assert ttb.load_spec(trial).training.learning_rate == 0.003
@@ -155,6 +163,7 @@ def test_set_overrides_a_learner_setting(ttb, tmp_path):
     (["velocity-run", "--every", "lots"], "--every: expected a whole number"),
     (["velocity-run", "--set", "training.no_such_field=1"], "no_such_field"),
     (["velocity-run", "--set", "training"], "expected PATH=VALUE"),
+    (["velocity-run", "--seconds", "0.5"], "--seconds: must be more than 1 s"),
 ])
 def test_user_errors_are_one_line_and_exit_2(ttb, argv, words, capsys, tmp_path):
     assert ttb.main([*argv, "--run-dir", str(tmp_path / "run")]) == 2
