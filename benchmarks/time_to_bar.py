@@ -42,6 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # results.py beside th
 
 import results  # noqa: E402
 
+from anima.cli import _positive_float, _positive_int  # noqa: E402  (the CLI's argument types)
 from anima.errors import UsageError  # noqa: E402
 
 LOG = "time_to_bar.jsonl"
@@ -360,27 +361,6 @@ def _check_same(records: list[dict], trial: Trial, log: Path) -> None:
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, not usage + error
         raise UsageError(f"{self.prog}: {message}")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text.replace("_", "").replace(",", ""))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number of decisions, got {text!r}") \
-            from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1 (got {value})")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0 (got {text})")
-    return value
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -5,6 +5,7 @@ They drive a real ``anima studio`` subprocess with Chromium, so ``pytest -m "not
 themselves.
 """
 
+import contextlib
 from pathlib import Path
 
 import pytest
@@ -35,22 +36,40 @@ def _compiled_functions_freed_after_each_module():
     gc.collect()
 
 
-@pytest.fixture(scope="module")
-def mjx_compilation_cache():
-    """MJX's compiled functions on disk, kept between runs and shared by the modules that
-    ask for it (a cold run compiles for minutes on a busy CPU; a warm one loads in seconds)."""
+@contextlib.contextmanager
+def jax_compilation_cache(directory: Path, min_compile_s: float):
+    """JAX's persistent cache of compiled code in ``directory`` while the block runs (JAX
+    reads the setting when its cache first initializes: it is reset around the block)."""
     import jax
 
     try:
         from jax._src.compilation_cache import reset_cache
-    except ImportError:  # pragma: no cover - slower, same results
+    except ImportError:  # pragma: no cover - a jax without it: slower, same results
         yield
         return
+    jax.config.update("jax_compilation_cache_dir", str(directory))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", min_compile_s)
+    reset_cache()
+    try:
+        yield
+    finally:
+        jax.config.update("jax_compilation_cache_dir", None)
+        reset_cache()
+
+
+@pytest.fixture(scope="module")
+def mjx_compilation_cache():
+    """MJX's compiled functions on disk, kept between runs and shared by the modules that
+    ask for it (a cold run compiles for minutes on a busy CPU; a warm one loads in seconds)."""
     MJX_CACHE.mkdir(parents=True, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", str(MJX_CACHE))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-    reset_cache()
-    yield
-    jax.config.update("jax_compilation_cache_dir", None)
-    reset_cache()
+    with jax_compilation_cache(MJX_CACHE, 1.0):
+        yield
+
+
+@pytest.fixture(scope="module")
+def module_compilation_cache(tmp_path_factory):
+    """A module whose every train() builds its env and learner afresh shares their compiled
+    code on disk, within the module (a ~7 s compile per run becomes ~1 s)."""
+    with jax_compilation_cache(tmp_path_factory.mktemp("jax-cache"), 0.0):
+        yield
 

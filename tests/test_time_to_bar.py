@@ -26,19 +26,8 @@ def ttb():
 
 
 @pytest.fixture(scope="module", autouse=True)
-def compilation_cache(tmp_path_factory):
-    """Each measure() builds its env and learner afresh: share their compiled code."""
-    try:
-        from jax._src.compilation_cache import reset_cache
-    except ImportError:  # pragma: no cover - slower, same results
-        yield
-        return
-    jax.config.update("jax_compilation_cache_dir", str(tmp_path_factory.mktemp("jax-cache")))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    reset_cache()
-    yield
-    jax.config.update("jax_compilation_cache_dir", None)
-    reset_cache()
+def compilation_cache(module_compilation_cache):
+    """Every train() here builds its env and learner afresh: they share compiled code."""
 
 
 def _trial(ttb, tmp_path, **kw):
@@ -159,8 +148,8 @@ def test_set_overrides_a_learner_setting(ttb, tmp_path):
 
 @pytest.mark.parametrize("argv, words", [
     (["no-such-preset"], "unknown preset 'no-such-preset'"),
-    (["velocity-run", "--every", "0"], "--every: must be at least 1"),
-    (["velocity-run", "--every", "lots"], "--every: expected a whole number"),
+    (["velocity-run", "--every", "0"], "--every: must be positive (got 0)"),
+    (["velocity-run", "--every", "lots"], "--every: must be a whole number (got 'lots')"),
     (["velocity-run", "--set", "training.no_such_field=1"], "no_such_field"),
     (["velocity-run", "--set", "training"], "expected PATH=VALUE"),
     (["velocity-run", "--seconds", "0.5"], "--seconds: must be more than 1 s"),

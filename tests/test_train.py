@@ -52,20 +52,8 @@ TINY = {**REACH, "training": {"preset": "fast", "envs": 8, "unroll": 8, "batch_s
 
 
 @pytest.fixture(scope="module", autouse=True)
-def compilation_cache(tmp_path_factory):
-    """Every train() builds its env and learner afresh: share their compiled code on disk
-    within this module (a ~7 s compile per run becomes ~1 s)."""
-    try:  # jax only reads the setting when its cache first initializes: reset it around
-        from jax._src.compilation_cache import reset_cache
-    except ImportError:  # pragma: no cover - a jax without it: slower, same results
-        yield
-        return
-    jax.config.update("jax_compilation_cache_dir", str(tmp_path_factory.mktemp("jax-cache")))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    reset_cache()
-    yield
-    jax.config.update("jax_compilation_cache_dir", None)
-    reset_cache()
+def compilation_cache(module_compilation_cache):
+    """Every train() here builds its env and learner afresh: they share compiled code."""
 
 
 def _spec(data):

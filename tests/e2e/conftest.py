@@ -265,3 +265,11 @@ def wait_spec_valid(page) -> None:
     expect(status).to_have_attribute("data-valid", "1", timeout=SPEC_WAIT_MS)
     expect(status).to_have_text(re.compile(r"^valid"), timeout=SPEC_WAIT_MS)
 
+
+def set_slider(page, channel: str, value: float):
+    """Move a range input as a person does: its value, then input and change events."""
+    page.eval_on_selector(f"[data-testid='slider-{channel}']", """(el, v) => {
+        el.value = String(v);
+        el.dispatchEvent(new Event('input', {bubbles: true}));
+        el.dispatchEvent(new Event('change', {bubbles: true}));
+    }""", value)

@@ -20,7 +20,7 @@ import time
 import pytest
 
 from _runs import make_run  # tests/_runs.py (the conftest puts tests/ on sys.path)
-from conftest import canvas_variance
+from conftest import canvas_variance, set_slider
 
 pytest.importorskip("playwright")
 
@@ -138,15 +138,6 @@ def page_errors(page):
 
 def last_frame(page):
     return page.evaluate("window.__anima_play.lastFrame")
-
-
-def set_slider(page, channel: str, value: float):
-    """Move a range input as a person does: its value, then input and change events."""
-    page.eval_on_selector(f"[data-testid='slider-{channel}']", """(el, v) => {
-        el.value = String(v);
-        el.dispatchEvent(new Event('input', {bubbles: true}));
-        el.dispatchEvent(new Event('change', {bubbles: true}));
-    }""", value)
 
 
 def test_click_on_the_ground_moves_the_horizontal_target(page, path_run):

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import REPO  # tests/e2e/conftest.py
+from conftest import REPO, set_slider  # tests/e2e/conftest.py
 
 pytest.importorskip("playwright")
 
@@ -115,15 +115,6 @@ def open_page(page, url: str) -> dict:
     error = page.evaluate("window.__anima.error")
     assert error is None, f"the page did not start: {error}\n{page.errors}"
     return page.evaluate("window.__anima.manifest")
-
-
-def set_slider(page, channel: str, value: float):
-    """Move a range input as a person does: its value, then input and change events."""
-    page.eval_on_selector(f"[data-testid='slider-{channel}']", """(el, v) => {
-        el.value = String(v);
-        el.dispatchEvent(new Event('input', {bubbles: true}));
-        el.dispatchEvent(new Event('change', {bubbles: true}));
-    }""", value)
 
 
 def frames_since(page, step: int) -> list[dict]:
