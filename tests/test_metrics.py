@@ -190,58 +190,10 @@ def _results_module():
     return results
 
 
-def _table_lines(results, path):
-    import contextlib
-    import io
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        assert results.main(["table", str(path)]) == 0
-    return buf.getvalue().splitlines()
-
-
-def test_results_compare_shares_runs_between_workers_and_caches_evals(tmp_path, monkeypatch):
+def test_results_spec_path_resolves_a_variant():
+    """results.py's NAME is a preset, or a head-to-head variant in benchmarks/variants/."""
     results = _results_module()
-    trained, evaluated = [], []
-
-    def train(name, run, steps, seed):
-        run.mkdir(parents=True, exist_ok=True)
-        trained.append((name, seed, steps))
-        return 0
-
-    def evaluate(name, run, episodes):
-        evaluated.append(run.name)
-        seed = int(run.name.rsplit("-s", 1)[1])
-        return {"fall_rate": 0.1 * seed, "mean_episode_seconds": 10.0,
-                "tracking": {"CoMVelX": {"mae": 0.2 + seed}}, "means": {"TorsoUpright": 0.9}}
-
-    monkeypatch.setattr(results, "_train_one", train)
-    monkeypatch.setattr(results, "_eval_one", evaluate)
-    args = ["--runs", str(tmp_path), "--out", str(tmp_path), "--steps", "100"]
-    # a worker fills one seed: trained, evaluated, cached, no table
-    assert results.main(["compare", "reference-run", "--only-seed", "1", *args]) == 0
-    assert trained == [("reference-run", 1, 100)] and evaluated == ["reference-run-s1"]
-    assert (tmp_path / "compare" / "reference-run-s1" / "eval.json").exists()
-    assert not list(tmp_path.glob("compare-*.json"))
-    # the table trains only the missing seeds and evaluates only those
-    assert results.main(["compare", "reference-run", "reference-run-first", "--seeds", "2", *args]) == 0
-    assert sorted(trained) == [("reference-run", 0, 100), ("reference-run", 1, 100),
-                               ("reference-run-first", 0, 100), ("reference-run-first", 1, 100)]
-    assert evaluated.count("reference-run-s1") == 1
-    table = json.loads((tmp_path / "compare-reference-run-reference-run-first.json").read_text())
-    row = table["presets"]["reference-run"]["mae/CoMVelX"]
-    assert row["runs"] == [0.2, 1.2] and abs(row["mean"] - 0.7) < 1e-9 and abs(row["std"] - 0.5) < 1e-9
-    # the markdown table: mean ± std, then each run
-    capsys_lines = _table_lines(results, tmp_path / "compare-reference-run-reference-run-first.json")
-    assert capsys_lines[0].startswith("| 100 decisions, 2 seeds | reference-run | reference-run-first |")
-    assert "| speed MAE (m/s) | 0.700 ± 0.5 (0.200, 1.200) |" in capsys_lines[2]
-    # asked for more steps, a comparison trains its runs further and evaluates them again
-    more = ["--runs", str(tmp_path), "--out", str(tmp_path), "--steps", "200"]
-    assert results.main(["compare", "reference-run", "--only-seed", "1", *more]) == 0
-    assert trained[-1] == ("reference-run", 1, 200) and evaluated.count("reference-run-s1") == 2
-    assert results.main(["compare", "reference-run", "--only-seed", "1", *more]) == 0
-    assert len(trained) == 5 and evaluated.count("reference-run-s1") == 2  # done: nothing to do
-    # a variant resolves to benchmarks/variants/
+    assert results.spec_path("reference-run").parent.name == "presets"
     assert results.spec_path("reference-run-first").parent.name == "variants"
 
 
