@@ -109,8 +109,26 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
     """Run the unfinished trials on Ray (a local runtime without ``address``); returns
     ({trial name: result}, {trial name: the one-line reason it failed})."""
     say = say or (lambda line: print(line, flush=True))
-    results, failed = {}, {}
-    todo = []
+    results, todo = _finished(records, say)
+    failed: dict = {}
+    if not todo:
+        return results, failed
+    ray, started_here, trials_at_once = _ray_runtime(address, trials_at_once, cpus_per_trial,
+                                                     say)
+    remote = ray.remote(_task).options(
+        num_cpus=cpus_per_trial, max_retries=retries,
+        retry_exceptions=[trial_lib.Interrupted])
+    try:
+        _drive(ray, remote, todo, trials_at_once, results, failed, progress_s, say)
+    finally:
+        if started_here:
+            ray.shutdown()
+    return results, failed
+
+
+def _finished(records: list[trial_lib.Record], say) -> tuple[dict, list]:
+    """({name: result} of the trials trained and evaluated already, the others)."""
+    results, todo = {}, []
     for rec in records:
         if (res := trial_lib.finished(rec)) is not None:
             results[rec.name] = res
@@ -118,8 +136,12 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
             todo.append(rec)
     if results:
         say(f"{len(results)} of {len(records)} trials already finished (trained and evaluated)")
-    if not todo:
-        return results, failed
+    return results, todo
+
+
+def _ray_runtime(address: str | None, trials_at_once: int | None, cpus_per_trial: float, say):
+    """(the ray module, whether this call started its runtime, trials at once): a local
+    runtime without ``address``, else the cluster there; one already started is used."""
     if address is None and "ray" not in sys.modules:
         # a local runtime on the loopback address only: nothing of it is reachable from
         # the network (Ray's switch for a single-machine runtime, as on macOS)
@@ -129,7 +151,6 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
     except ImportError:
         raise UsageError("anima sweep needs Ray: pip install 'anima[sweep]' "
                          "(docs/sweeps.md)") from None
-
     started_here = not ray.is_initialized()
     # Ray forks and execs its processes; the driver has imported JAX (the spec checks),
     # whose warning about fork in a threaded process does not apply to an exec
@@ -145,9 +166,14 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
             ray.init(address=address, log_to_driver=False)
             cpus = ray.cluster_resources().get("CPU", 0)
             say(f"joined the Ray cluster at {address}: {len(ray.nodes())} node(s), {cpus:g} CPUs")
-    remote = ray.remote(_task).options(
-        num_cpus=cpus_per_trial, max_retries=retries,
-        retry_exceptions=[trial_lib.Interrupted])
+    return ray, started_here, trials_at_once
+
+
+def _drive(ray, remote, todo: list, trials_at_once: int | None, results: dict, failed: dict,
+           progress_s: float, say) -> None:
+    """Submit the trials (at most ``trials_at_once`` in flight), collect each as it ends
+    into ``results`` or ``failed``, report progress; Ctrl-C stops the running ones at
+    their next checkpoint."""
     watch = Progress(todo, say)
     pending = list(todo)
     flight: dict = {}  # ObjectRef -> Record
@@ -174,10 +200,6 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
         if flight:  # a cancelled task's result is ready once the task has ended
             ray.wait(list(flight), num_returns=len(flight), timeout=trial_lib.STOP_WAIT_S)
         raise
-    finally:
-        if started_here:
-            ray.shutdown()
-    return results, failed
 
 
 def _reason(err: Exception) -> str:
