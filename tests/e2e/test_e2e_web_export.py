@@ -186,6 +186,15 @@ def test_velocity_run_follows_its_speed_slider(site, web):
     open_page(web, site.url("velocity-run"))
     set_slider(web, "CoMVelX", 2.0)
     web.wait_for_function("window.__anima_play.lastFrame.held.includes('CoMVelX')", timeout=10_000)
+    # The run starts again with the target at 2 m/s (held targets stay held across a reset).
+    # The policy was trained on a sweep, a target that changes at most 0.6 m/s per second: a
+    # jump from the default 0.55 to 2.0 in mid-run makes it fall in Python too, after 53 of
+    # 64 switch times spread over the first 4.7 s (docs/web-export.md), so where the page's
+    # clock happens to deliver the slider would decide the falls.
+    reset_at = web.evaluate("window.__anima_play.lastFrame.step")
+    web.click("[data-testid=play-reset]")
+    web.wait_for_function("(s) => window.__anima_play.since(s).some((f) => f.t < 0.1)", arg=reset_at,
+                          timeout=30_000)
     frames = simulate(web, 5.0)
     assert all(abs(f["targets"]["CoMVelX"] - 2.0) < 1e-4 for f in frames[1:])
     falls = frames[-1]["falls"] - frames[0]["falls"]
