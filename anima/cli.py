@@ -300,7 +300,31 @@ def _add_studio_command(sub) -> None:
     p.add_argument("--port", type=int, default=8765)
     p.add_argument("--workspace", default="studio-workspace",
                    help="folder of specs/, poses/ and runs/ (default ./studio-workspace)")
+    _add_studio_limits(p)
     p.set_defaults(func=_delegate("studio"))
+
+
+def _add_studio_limits(p: argparse.ArgumentParser) -> None:
+    """``--max-*``: what the studio lets in at once (anima.studio.limits)."""
+    from anima.studio import limits
+
+    group = p.add_argument_group("limits", "what the studio lets in (docs/studio.md, "
+                                           "\"What the studio lets in\")")
+    group.add_argument("--max-trainers", type=_int_in(1, limits.MOST_TRAINERS), default=None,
+                       metavar="N", help="trainings running at once, one more is answered 429 "
+                                         "(default: the machine's cores)")
+    group.add_argument("--max-play-sessions", type=_int_in(1, limits.MOST_PLAY_SESSIONS),
+                       default=limits.PLAY_SESSIONS, metavar="N",
+                       help="live play sockets open at once, one more is refused with 429 "
+                            "(default %(default)s)")
+    group.add_argument("--max-body-kb", type=_int_in(1, limits.MOST_BODY_KB),
+                       default=limits.MAX_BODY // limits.KIB, metavar="KIB",
+                       help="KiB of one request body, a larger one is answered 413 "
+                            "(default %(default)s)")
+    group.add_argument("--max-message-kb", type=_int_in(1, limits.MOST_MESSAGE_KB),
+                       default=limits.MAX_MESSAGE // limits.KIB, metavar="KIB",
+                       help="KiB of one WebSocket message, a larger one closes the socket "
+                            "(1009) (default %(default)s)")
 
 
 def _add_sweep_command(sub) -> None:

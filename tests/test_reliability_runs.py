@@ -8,6 +8,7 @@ import os
 import random
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import time
@@ -22,7 +23,7 @@ from anima import train
 from anima.cli import main
 from anima.errors import UsageError
 from anima.ppo import checkpoint
-from anima.train import lock, rundir
+from anima.train import lock, logger, rundir
 
 compilation_cache = test_train.compilation_cache  # its fixture: compiled code shared on disk
 
@@ -278,6 +279,81 @@ def test_a_full_disk_stops_in_one_line_and_the_run_resumes_once_freed(tmp_path, 
     out = train.train(spec, run, resume=True, checkpoint_steps=64, **QUIET)
     assert out["step"] == 192 and not out["stopped"]
     assert _report_steps(run) == [64, 128, 192]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("code, problem", [
+    (errno.ENOSPC, "No space left on device: its checkpoint of step 64 is intact; free space, "
+                   "then continue with --resume"),
+    (errno.EIO, "Input/output error"),
+], ids=["ENOSPC", "EIO"])
+def test_a_failed_event_file_write_stops_in_one_line_naming_it(tmp_path, monkeypatch, capsys,
+                                                               code, problem):
+    """TensorBoard's event file fails after the first checkpoint: `anima train` says so in
+    one line naming the file, exit 2 (it was a traceback in tensorboardX's writer thread,
+    then a hang)."""
+    run = tmp_path / "run"
+    add_scalar = logger.EventFile.add_scalar
+
+    def failing_after_the_first_checkpoint(self, *args):
+        if checkpoint.list_steps(run / "checkpoints"):
+            raise OSError(code, os.strerror(code))
+        add_scalar(self, *args)
+
+    monkeypatch.setattr(logger.EventFile, "add_scalar", failing_after_the_first_checkpoint)
+    for key, value in (("report_steps", 64), ("checkpoint_steps", 64)):
+        monkeypatch.setitem(train.runner.train.__kwdefaults__, key, value)
+    argv = ["train", str(_spec_file(tmp_path)), "--run-dir", str(run), "--steps", "192"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    (events,) = run.glob("events.out.tfevents.*")
+    assert err == f"error: {events}: {problem}\n"
+    assert checkpoint.list_steps(run / "checkpoints") == [64]
+
+
+def _events(path):
+    """The events of a TensorBoard event file, each record's two CRCs checked."""
+    from tensorboardX.proto.event_pb2 import Event
+    from tensorboardX.record_writer import masked_crc32c
+
+    data, events = path.read_bytes(), []
+    while data:
+        (n,), (length_crc,) = struct.unpack("<Q", data[:8]), struct.unpack("<I", data[8:12])
+        body, (body_crc,) = data[12:12 + n], struct.unpack("<I", data[12 + n:16 + n])
+        assert length_crc == masked_crc32c(data[:8]) and body_crc == masked_crc32c(body)
+        events.append(Event.FromString(body))
+        data = data[16 + n:]
+    return events
+
+
+def test_the_event_file_holds_what_tensorboardX_wrote(tmp_path):
+    """The run's event file, now written in the training's thread, holds the events
+    tensorboardX's SummaryWriter wrote: the scalars (tags as it cleans them) and, on a
+    resume, the restart that hides the events past the resumed step."""
+    from tensorboardX import SummaryWriter
+
+    row = {"step": 96, "wall_time": 1234.5, "Perf/steps_per_s": 10.0, "Loss/value": None,
+           "Environment/Cumulative Reward": 0.5, "iteration": 3}
+    ours, theirs = tmp_path / "ours", tmp_path / "theirs"
+    ours.mkdir()
+    log = logger.Logger(ours, 64, True, progress=lambda line: None, note=print)
+    log.write(row, 192)
+    log.close()
+    writer = SummaryWriter(str(theirs), purge_step=64)
+    for k, v in row.items():
+        if "/" in k and v is not None:
+            writer.add_scalar(k, v, row["step"], walltime=row["wall_time"])
+    writer.close()
+
+    def essence(events):
+        return ([(e.step, e.wall_time, v.tag, v.simple_value) for e in events
+                 for v in e.summary.value],
+                [(e.step, e.session_log.status) for e in events if e.HasField("session_log")],
+                events[0].file_version)
+
+    (mine,), (reference,) = ours.glob("events.out.tfevents.*"), theirs.glob("events.out.tfevents.*")
+    assert essence(_events(mine)) == essence(_events(reference))
+    assert essence(_events(mine))[0][1][2] == "Environment/Cumulative_Reward"
 
 
 def test_a_failed_atomic_write_keeps_the_old_content_and_no_temporary_file(tmp_path, monkeypatch):

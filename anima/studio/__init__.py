@@ -1,9 +1,11 @@
 """``anima studio``: the web studio's server (docs/studio.md).
 
-``anima studio [--host 127.0.0.1] [--port 8765] [--workspace DIR]`` serves the
+``anima studio [--host 127.0.0.1] [--port 8765] [--workspace DIR] [--max-trainers N]
+[--max-play-sessions N] [--max-body-kb KIB] [--max-message-kb KIB]`` serves the
 JSON API, the WebSockets and the page's built files from ``anima/studio/static/``
 on 127.0.0.1 unless told otherwise, reading and writing only inside the
-workspace (default ``./studio-workspace``, created with specs/, poses/, runs/).
+workspace (default ``./studio-workspace``, created with specs/, poses/, runs/), and
+letting in as much as the ``--max-*`` options say (:mod:`anima.studio.limits`).
 
 The command binds its socket itself before anything else, so a port out of range,
 a port in use or an address not of this machine is one line and exit 2. Beyond
@@ -129,11 +131,19 @@ def make_server(app, limits):
                                          ws_max_size=limits.message_bytes))
 
 
+def limits_of(args):
+    """The :class:`~anima.studio.limits.Limits` of the command's ``--max-*`` options
+    (their bounds are checked as they are parsed, :mod:`anima.cli`)."""
+    from anima.studio.limits import KIB, Limits, cores
+
+    return Limits(body_bytes=args.max_body_kb * KIB, message_bytes=args.max_message_kb * KIB,
+                  trainers=args.max_trainers or cores(), play_sessions=args.max_play_sessions)
+
+
 def cli(args) -> int:
     from pathlib import Path
 
     from anima.errors import UsageError
-    from anima.studio.limits import Limits
     from anima.studio.workspace import Workspace
 
     check_port(args.port)
@@ -143,7 +153,7 @@ def cli(args) -> int:
         raise UsageError(f"studio: cannot use workspace {args.workspace!r}: {exc}") from None
     token = token_for(args.host)
     sock = listen(args.host, args.port)
-    limits = Limits()
+    limits = limits_of(args)
     app = create_app(ws.root, served_hosts(args.host), token, limits)
     for line in announcement(args.host, sock.getsockname()[1], token, ws.root):
         print(line, flush=True)

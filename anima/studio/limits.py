@@ -14,6 +14,11 @@
 
 The number of trainers at once (``Limits.trainers``, default the machine's cores) is
 counted where they start (:meth:`anima.studio.runs.Runs.start`).
+
+``anima studio --max-trainers N --max-play-sessions N --max-body-kb KIB
+--max-message-kb KIB`` set the fields of :class:`Limits` (:func:`anima.studio.limits_of`),
+each within its ``MOST_*`` bound here. The command line reads this module while it
+builds its parser, so the module loads nothing of the server (the 413 is plain ASGI).
 """
 
 from __future__ import annotations
@@ -23,10 +28,9 @@ import json
 import os
 from typing import Any
 
-from starlette.responses import JSONResponse
-
-MAX_BODY = 1024 * 1024    # bytes of one request body
-MAX_MESSAGE = 64 * 1024   # bytes of one WebSocket message
+KIB = 1024                # bytes (the command line gives sizes in KiB)
+MAX_BODY = 1024 * KIB     # bytes of one request body
+MAX_MESSAGE = 64 * KIB    # bytes of one WebSocket message
 MAX_DEPTH = 32            # nested lists and objects in a body or a message (a spec needs ~5)
 MAX_VALUES = 100_000      # values in one parsed body (YAML aliases can repeat one many times)
 PLAY_SESSIONS = 8         # live simulations at once (each steps a physics model in real time)
@@ -34,8 +38,15 @@ METRICS_SOCKETS = 64      # metrics sockets at once (each polls a file four time
 TRY_AGAIN_LATER = 1013    # the WebSocket close code of a refusal for want of room
 NOT_JSON = "not valid JSON"
 
+# The most `anima studio --max-*` may set: past them one body, one message or the work
+# at once would exhaust the machine's memory or time before doing anything useful.
+MOST_TRAINERS = 1024
+MOST_PLAY_SESSIONS = 1024
+MOST_BODY_KB = 16 * 1024   # 16 MiB (a spec is a few KiB)
+MOST_MESSAGE_KB = 1024     # 1 MiB (a play command is under 100 bytes)
 
-def _cores() -> int:
+
+def cores() -> int:
     return os.cpu_count() or 1
 
 
@@ -45,7 +56,7 @@ class Limits:
 
     body_bytes: int = MAX_BODY
     message_bytes: int = MAX_MESSAGE
-    trainers: int = dataclasses.field(default_factory=_cores)
+    trainers: int = dataclasses.field(default_factory=cores)
     play_sessions: int = PLAY_SESSIONS
     metrics_sockets: int = METRICS_SOCKETS
 
@@ -110,8 +121,7 @@ class BodyLimit:
             return await self.app(scope, receive, send)
         declared = _content_length(scope)
         if declared is not None and declared > self.limit:
-            too_large = JSONResponse({"error": str(BodyTooLarge(self.limit))}, status_code=413)
-            return await too_large(scope, receive, send)
+            return await self._refuse(send)
         read = 0
 
         async def counted():
@@ -123,6 +133,14 @@ class BodyLimit:
             return message
 
         await self.app(scope, counted, send)
+
+    async def _refuse(self, send) -> None:
+        """413 with the JSON error line, before any of the body is read."""
+        body = json.dumps({"error": str(BodyTooLarge(self.limit))}).encode()
+        await send({"type": "http.response.start", "status": 413,
+                    "headers": [(b"content-type", b"application/json"),
+                                (b"content-length", str(len(body)).encode())]})
+        await send({"type": "http.response.body", "body": body})
 
 
 class SocketLimit:

@@ -82,13 +82,13 @@ class BadMessage(ValueError):
     pass
 
 
-def parse_message(raw: str | bytes) -> BaseModel:
+def parse_message(raw: str | bytes, max_bytes: int = MAX_MESSAGE) -> BaseModel:
     """One incoming message -> its model, or BadMessage with a one-line reason. (The
-    server refuses a message over MAX_MESSAGE before reading it; the check here holds
-    under any server.)"""
+    server refuses a message over ``max_bytes``, ``Limits.message_bytes``, before
+    reading it; the check here holds under any server.)"""
     size = len(raw.encode() if isinstance(raw, str) else raw)
-    if size > MAX_MESSAGE:
-        raise BadMessage(f"message too large: {size} bytes (at most {MAX_MESSAGE})")
+    if size > max_bytes:
+        raise BadMessage(f"message too large: {size} bytes (at most {max_bytes})")
     try:
         data = load_json(raw)
     except Malformed as err:

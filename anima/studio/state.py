@@ -1,8 +1,12 @@
-"""What every handler of the studio reads: the workspace, its runs, the bundled presets."""
+"""What every handler of the studio reads: the workspace, its runs, the bundled presets,
+its limits, and the thread its spec checks run in."""
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
+import functools
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from starlette.requests import HTTPConnection
@@ -21,6 +25,13 @@ class Studio:
     workspace: Workspace
     runs: Runs
     presets: Path  # the bundled presets, read-only
+    limits: Limits
+    # Validating a spec can build its MuJoCo model: seconds of CPU that, on the event
+    # loop, would hold every other request and play socket. The checks run here, one at
+    # a time (so the folders a check makes for a new spec's relative files are its own
+    # while it runs: anima.studio.routes.specs.existing_folder).
+    checker: ThreadPoolExecutor = dataclasses.field(
+        default_factory=lambda: ThreadPoolExecutor(max_workers=1, thread_name_prefix="spec-check"))
 
     @classmethod
     def open(cls, root: Path | str, limits: Limits) -> Studio:
@@ -29,7 +40,13 @@ class Studio:
         ws = Workspace(root)
         presets = presets_dir()
         ws.add_trained_presets(presets)
-        return cls(ws, Runs(ws.area("runs"), max_running=limits.trainers), presets)
+        return cls(ws, Runs(ws.area("runs"), max_running=limits.trainers), presets, limits)
+
+    async def check(self, work, *args):
+        """``work(*args)``, a validation of a spec, in the checker thread (after the
+        checks before it), the event loop free meanwhile; what it returns or raises."""
+        return await asyncio.get_running_loop().run_in_executor(
+            self.checker, functools.partial(work, *args))
 
     def spec_path(self, rel: str) -> Path:
         """A spec file's path inside ``specs/`` (PathRefused for anything else)."""

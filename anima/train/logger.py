@@ -1,6 +1,12 @@
 """The sinks of a run's reports: TensorBoard, ``metrics.jsonl`` and the console line
 read the same dict per report (the studio reads ``metrics.jsonl``).
 
+Both files are written in the training's own thread, and an OSError writing either
+names the file (:func:`naming`), so that a full disk stops the run in one line naming
+it (:func:`anima.train.runner.disk_full_stops`). (tensorboardX's SummaryWriter writes
+from a thread of its own, where a failed write is a traceback, and the training then
+hangs on the writer's full queue.)
+
 A resumed run drops the reports written after the step it resumed from (from
 metrics.jsonl, rewritten atomically, and from TensorBoard by ``purge_step``), so
 that no report step is missing or repeated; a last line torn by a kill is
@@ -9,9 +15,12 @@ dropped too, and said so.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import socket
+import time
 from pathlib import Path
 from typing import Callable
 
@@ -24,13 +33,10 @@ class Logger:
 
     def __init__(self, run_dir: Path, start_step: int, resumed: bool,
                  progress: Callable[[str], None], note: Callable[[str], None]):
-        from tensorboardX import SummaryWriter
-
         self.jsonl = run_dir / "metrics.jsonl"
         if resumed and self.jsonl.exists():
             keep_reports_until(self.jsonl, start_step, note)
-        self.writer = SummaryWriter(str(run_dir), purge_step=start_step if resumed else None,
-                                    flush_secs=10)
+        self.events = EventFile(run_dir, purge_step=start_step if resumed else None)
         self.progress = progress
         self.last_reward = float("nan")
 
@@ -38,10 +44,12 @@ class Logger:
         """One report: every "Group/name" scalar to TensorBoard, the row to metrics.jsonl,
         and the progress line (steps, rate, ETA, latest reward, episode length)."""
         step = row["step"]
-        for k, v in row.items():
-            if "/" in k and v is not None:
-                self.writer.add_scalar(k, v, step, walltime=row["wall_time"])
-        with open(self.jsonl, "a") as f:
+        with naming(self.events.path):
+            for k, v in row.items():
+                if "/" in k and v is not None:
+                    self.events.add_scalar(k, v, step, row["wall_time"])
+            self.events.sync()  # TensorBoard shows each report once it is written
+        with naming(self.jsonl), open(self.jsonl, "a") as f:
             f.write(json.dumps(row) + "\n")
         reward = row.get("Environment/Cumulative Reward")
         if reward is not None:
@@ -56,13 +64,62 @@ class Logger:
     def sync(self) -> None:
         """Flush both files to the disk (before a checkpoint: a power cut then loses no
         report the checkpoint counts)."""
-        self.writer.flush()
+        with naming(self.events.path):
+            self.events.sync()
         if self.jsonl.exists():
-            with open(self.jsonl, "rb") as f:
+            with naming(self.jsonl), open(self.jsonl, "rb") as f:
                 os.fsync(f.fileno())
 
     def close(self) -> None:
-        self.writer.close()
+        with naming(self.events.path):
+            self.events.close()
+
+
+@contextlib.contextmanager
+def naming(path: Path):
+    """An OSError raised in the block names ``path`` (a write or a flush that fails
+    names no file of its own)."""
+    try:
+        yield
+    except OSError as err:
+        if err.filename is None:
+            err.filename = str(path)
+        raise
+
+
+class EventFile:
+    """A new TensorBoard event file in ``run_dir``, named as TensorBoard's writers name
+    theirs, appended to in the caller's thread by tensorboardX's RecordWriter (the one
+    SummaryWriter's own thread uses), each event as SummaryWriter writes it.
+    ``purge_step``: TensorBoard hides the events of the run's earlier files from that
+    step on (a resume's)."""
+
+    def __init__(self, run_dir: Path, purge_step: int | None):
+        from tensorboardX.proto.event_pb2 import Event, SessionLog
+        from tensorboardX.record_writer import RecordWriter
+
+        self.path = run_dir / f"events.out.tfevents.{int(time.time())}.{socket.gethostname()}"
+        self.records = RecordWriter(str(self.path))
+        self.add(Event(wall_time=time.time(), file_version="brain.Event:2"))
+        if purge_step is not None:
+            self.add(Event(wall_time=time.time(), step=purge_step,
+                           session_log=SessionLog(status=SessionLog.START)))
+
+    def add_scalar(self, tag: str, value: float, step: int, wall_time: float) -> None:
+        from tensorboardX.proto.event_pb2 import Event
+        from tensorboardX.summary import scalar
+
+        self.add(Event(wall_time=wall_time, step=step, summary=scalar(tag, value)))
+
+    def add(self, event) -> None:
+        self.records.write(event.SerializeToString())
+
+    def sync(self) -> None:
+        """Write what is buffered and fsync it (RecordWriter's flush)."""
+        self.records.flush()
+
+    def close(self) -> None:
+        self.records.close()
 
 
 def keep_reports_until(jsonl: Path, step: int, note: Callable[[str], None]) -> None:

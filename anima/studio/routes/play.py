@@ -126,13 +126,14 @@ async def stream_frames(session: play_lib.PlaySession, send: Sender) -> None:
 
 async def relay_commands(socket: WebSocket, session: play_lib.PlaySession, send: Sender) -> None:
     """Until the client leaves: queue each valid command (ack) or answer why not (error)."""
+    max_bytes = studio_of(socket).limits.message_bytes
     while True:
         msg = await socket.receive()
         if msg["type"] == "websocket.disconnect":
             return
         raw = msg.get("text") if msg.get("text") is not None else msg.get("bytes")
         try:
-            command = play_lib.parse_message(raw if raw is not None else "")
+            command = play_lib.parse_message(raw if raw is not None else "", max_bytes)
             session.submit(command)
         except play_lib.BadMessage as err:
             await send({"type": "error", "error": str(err)})

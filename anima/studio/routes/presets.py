@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from starlette.responses import JSONResponse
 from starlette.routing import Route
 
@@ -18,8 +20,8 @@ async def presets_list(request):
                          for n in studio.preset_names()])
 
 
-async def preset_get(request):
-    path = studio_of(request).preset_path(request.path_params["name"])
+def preset_file(path: Path) -> dict:
+    """A preset's text and, as it validates, its spec and report or why not."""
     out = {"name": path.stem, "readonly": True, "yaml": path.read_text(encoding="utf-8")}
     try:
         spec = spec_lib.load(path)
@@ -28,7 +30,13 @@ async def preset_get(request):
     else:
         out["spec"] = spec_lib.to_dict(spec)
         out["report"] = spec_lib.check_report(spec)
-    return JSONResponse(out)
+    return out
+
+
+async def preset_get(request):
+    studio = studio_of(request)
+    return JSONResponse(await studio.check(preset_file,
+                                           studio.preset_path(request.path_params["name"])))
 
 
 async def preset_copy(request):

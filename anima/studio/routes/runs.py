@@ -124,7 +124,7 @@ async def run_start(request):
     run_dir = studio.run_dir(req.name)
     if run_dir.is_dir():  # 400 before anything in it is read: no link in it may lead out
         studio.existing_run_dir(req.name)
-    spec_path = spec_to_train(studio, req, run_dir)
+    spec_path = await studio.check(spec_to_train, studio, req, run_dir)
     check_can_start(studio, req, run_dir)
     try:
         out = await asyncio.to_thread(studio.runs.start, req.name, spec_path, req.steps, req.resume)

@@ -1,7 +1,8 @@
 """The workspace's specs (``specs/``) and ``POST /api/check``.
 
 A spec is validated as ``anima check`` validates a file, its relative files resolved
-from the folder it is (or would be) saved in.
+from the folder it is (or would be) saved in, in the studio's checker thread
+(:meth:`anima.studio.state.Studio.check`): never on the event loop.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from anima import spec as spec_lib
 from anima.studio.routes.bodies import read_body, spec_from_body
 from anima.studio.routes.errors import ApiError, invalid_fields
 from anima.studio.state import studio_of
-from anima.studio.workspace import SPEC_SUFFIXES, Invalid
+from anima.studio.workspace import SPEC_SUFFIXES, Invalid, Workspace
 
 
 @contextlib.contextmanager
@@ -63,9 +64,8 @@ async def specs_list(request):
     return JSONResponse([{"path": p} for p in ws.list_files("specs", SPEC_SUFFIXES)])
 
 
-async def spec_get(request):
-    ws = studio_of(request).workspace
-    path = existing_spec(request)
+def spec_file(ws: Workspace, path: Path) -> dict:
+    """A spec file's text and, as it validates, its spec and report or why not."""
     out = {"path": ws.relative("specs", path), "yaml": path.read_text(encoding="utf-8")}
     try:
         spec = ws.load_spec_file(path)
@@ -74,21 +74,39 @@ async def spec_get(request):
     else:
         out["spec"] = spec_lib.to_dict(spec)
         out["report"] = spec_lib.check_report(spec)
-    return JSONResponse(out)
+    return out
+
+
+def save_spec(ws: Workspace, path: Path, body) -> tuple[dict, bool]:
+    """Validate the body's spec and write its saved form at ``path``: the answer, and
+    whether the file was there before."""
+    with existing_folder(path.parent):  # a new sub-folder: its relative files resolve from it
+        spec = spec_from_body(ws, body, path.parent)
+        text = saved_form(spec, path.parent)
+        existed = path.exists()
+        ws.write_atomic(path, text)
+    return {"path": ws.relative("specs", path), "yaml": text, "spec": spec_lib.to_dict(spec),
+            "report": spec_lib.check_report(spec)}, existed
+
+
+def check_body(ws: Workspace, body, base: Path) -> dict:
+    """The check report of the body's spec, its relative files resolved from ``base``."""
+    with existing_folder(base):
+        spec = spec_from_body(ws, body, base)
+    return spec_lib.check_report(spec)
+
+
+async def spec_get(request):
+    studio = studio_of(request)
+    return JSONResponse(await studio.check(spec_file, studio.workspace, existing_spec(request)))
 
 
 async def spec_put(request):
     studio = studio_of(request)
     path = studio.spec_path(request.path_params["path"])
     body = await read_body(request)
-    with existing_folder(path.parent):  # a new sub-folder: its relative files resolve from it
-        spec = spec_from_body(studio.workspace, body, path.parent)
-        text = saved_form(spec, path.parent)
-        existed = path.exists()
-        studio.workspace.write_atomic(path, text)
-    return JSONResponse({"path": studio.workspace.relative("specs", path), "yaml": text,
-                         "spec": spec_lib.to_dict(spec), "report": spec_lib.check_report(spec)},
-                        status_code=200 if existed else 201)
+    out, existed = await studio.check(save_spec, studio.workspace, path, body)
+    return JSONResponse(out, status_code=200 if existed else 201)
 
 
 async def spec_delete(request):
@@ -103,9 +121,7 @@ async def check(request):
     base = studio.workspace.area("specs")
     if request.query_params.get("path"):  # relative files as a spec saved there sees them
         base = studio.spec_path(request.query_params["path"]).parent
-    with existing_folder(base):
-        spec = spec_from_body(studio.workspace, body, base)
-    return JSONResponse(spec_lib.check_report(spec))
+    return JSONResponse(await studio.check(check_body, studio.workspace, body, base))
 
 
 routes = [
