@@ -191,18 +191,9 @@ def test_init_refuses_what_anima_cannot_simulate_in_one_line(capsys, tmp_path, x
 
 # -- descriptor rules ----------------------------------------------------------------
 
-ARM = """<mujoco><worldbody><body name="root" pos="0 0 1"><freejoint/><geom size="0.1"/>
-  <body name="left_arm" pos="0 0.2 0"><joint name="left_lift" axis="1 0 0" range="-30 60"/>
-    <geom size="0.05" pos="0 0.1 0"/></body>
-  <body name="right_arm" pos="0 -0.2 0"><joint name="right_lift" axis="1 0 0" range="-30 60"/>
-    <geom size="0.05" pos="0 -0.1 0"/></body>
-</body></worldbody></mujoco>"""
-ARM_YAML = {"name": "arms", "mjcf": "arms.xml", "root": "root",
-            "joints": [{"body": "left_arm", "dofs": {"left_lift": -1}, "torque_limit": 10,
-                        "kp": 20, "kv": 1},
-                       {"body": "right_arm", "dofs": {"right_lift": -1}, "torque_limit": 10,
-                        "kp": 20, "kv": 1, "ranges": {"right_lift": [-60, 30]}}],
-            "pairs": {"arms": ["left_arm", "right_arm"]}}
+ARMS = Path(__file__).parent / "data" / "arms"  # two arms on a ball, the smallest character
+ARM = (ARMS / "arms.xml").read_text()
+ARM_YAML = yaml.safe_load((ARMS / "arms.yaml").read_text())
 
 
 def _descriptor(tmp_path, **changes):

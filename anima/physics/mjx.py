@@ -135,16 +135,20 @@ def spec_problems(spec) -> list[str]:
 class Physics:
     """Pure functions over a batch of ``mjx.Data`` (leading axis: simulation).
 
-    Every method is traceable: jit it, or call it inside a jitted scan.
+    Every method is traceable: jit it, or call it inside a jitted scan. With a
+    ``mesh`` (one axis, ``mesh.axis_names[0]``, along which the batch is split over
+    devices), each device simulates its own share (``jax.shard_map``): the physics
+    needs nothing of the other simulations, so nothing in it crosses devices.
     """
 
-    def __init__(self, model: mujoco.MjModel, layout: Layout, substeps: int):
+    def __init__(self, model: mujoco.MjModel, layout: Layout, substeps: int, mesh=None):
         if substeps < 1:
             raise ValueError(f"substeps must be >= 1 (got {substeps})")
         mjx = _load_mjx()
         self.mjx = mjx
         self.layout = layout
         self.substeps = int(substeps)
+        self.mesh = mesh
         m, self._contacts = mjx_model(model)
         self.model = m
         self.mx = mjx.put_model(m)
@@ -222,10 +226,22 @@ class Physics:
 
     def _forward_all(self, d, params=None):
         one = lambda m, d: self._contact_sensors(self._derived(m, d))  # noqa: E731
-        if not _fields(params):
-            return jax.vmap(one, in_axes=(None, 0))(self.mx, d)
         m, axes = self._batched(params)
-        return jax.vmap(one, in_axes=(axes, 0))(m, d)
+        return self._per_simulation(one, axes)(m, d)
+
+    def _per_simulation(self, one, axes):
+        """``one(model, data)`` of one simulation, mapped over the batch: ``axes`` are the
+        model's in_axes (0 for per-simulation fields, None for shared ones)."""
+        mapped = jax.vmap(one, in_axes=(axes, 0))
+        if self.mesh is None:
+            return mapped
+        from jax.sharding import PartitionSpec
+
+        share, whole = PartitionSpec(self.mesh.axis_names[0]), PartitionSpec()
+        specs = jax.tree.map(lambda a: whole if a is None else share, axes,
+                             is_leaf=lambda a: a is None)
+        return jax.shard_map(mapped, mesh=self.mesh, in_specs=(specs, share), out_specs=share,
+                             check_vma=False)
 
     def _batched(self, params, extra=None):
         """The model with ``params``' per-simulation fields (and ``extra``'s), and the
@@ -292,7 +308,7 @@ class Physics:
             d = jax.lax.fori_loop(0, self.substeps, lambda _, d: self._substep(m, d), d)
             return self._contact_sensors(d)
 
-        d = jax.vmap(one, in_axes=(axes, 0))(m, d.replace(ctrl=ctrl))
+        d = self._per_simulation(one, axes)(m, d.replace(ctrl=ctrl))
         ok = (jnp.abs(d.qpos).max(-1) <= QPOS_MAX) & (jnp.abs(d.qvel).max(-1) <= QVEL_MAX)
         return d, ~ok  # NaN compares false: diverged
 

@@ -10,6 +10,15 @@ learner's update. The environment functions are those :class:`anima.env.Env`
 runs; the scan body is its host loop in the same order. Differences from the
 host collector: reset noise is drawn from JAX's PRNG (not numpy's), and the
 physics is float32.
+
+Every local device of JAX's default backend is used, data parallel
+(:class:`Devices`): the characters are split evenly among the devices along
+their batch axis (a one-axis mesh, ``sim``), each device steps its share, and
+the learner's arrays are replicated, so the update's losses, and with them the
+gradients, are means over every device's transitions. The compiler partitions
+the jitted functions by those shardings (JAX's ``NamedSharding``); the code is
+the one-device code, and the results differ from it only by the order of the
+floating-point sums across devices (random draws do not depend on the layout).
 """
 
 from __future__ import annotations
@@ -19,6 +28,8 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from anima import env as env_lib
 from anima import perturb
@@ -58,13 +69,15 @@ class DeviceEnv:
     """The environment of one spec, ``nsim`` characters, as pure jittable functions
     over MJX: :meth:`init` and :meth:`step` (:class:`anima.env.Env`'s reset and step)."""
 
-    def __init__(self, tables: env_lib.Tables, nsim: int, perturbations: perturb.Table | None = None):
-        """``perturbations``: pushes and randomization (:func:`anima.perturb.table`)."""
+    def __init__(self, tables: env_lib.Tables, nsim: int, perturbations: perturb.Table | None = None,
+                 mesh=None):
+        """``perturbations``: pushes and randomization (:func:`anima.perturb.table`);
+        ``mesh``: the devices the batch is split over (:class:`Devices`), if several."""
         self.tables = tables
         self.perturb = perturbations
         self.st = st = tables.static
         self.nsim = int(nsim)
-        self.physics = mjx_lib.Physics(tables.model, st.layout, tables.substeps)
+        self.physics = mjx_lib.Physics(tables.model, st.layout, tables.substeps, mesh)
         lay = st.layout
         self._noise = tables.reset_noise
         self._dof_adr = jnp.asarray(lay.dof_qpos_adr)
@@ -158,8 +171,43 @@ def collect(denv: DeviceEnv, learner: Learner, unroll: int, state: TrainingState
     return carry, data, jax.tree.map(lambda x: x.sum(0), sums)
 
 
+class Devices:
+    """The local devices the collector uses and how its arrays lie on them: arrays
+    with a batch axis of the ``nsim`` characters split along it, evenly, and every
+    other array (the learner's, the random keys, the sums) replicated."""
+
+    AXIS = "sim"
+
+    def __init__(self, nsim: int, devices=None):
+        devices = list(devices if devices is not None else jax.local_devices())
+        if nsim % len(devices):
+            raise UsageError(f"training.envs: {nsim} characters do not split evenly over the "
+                             f"{len(devices)} {devices[0].platform} devices; give a multiple "
+                             f"of {len(devices)}")
+        self.nsim, self.count = nsim, len(devices)
+        self.mesh = Mesh(np.asarray(devices), (self.AXIS,))
+        self.replicated = NamedSharding(self.mesh, PartitionSpec())
+
+    def split(self, tree, axis: int = 0):
+        """Shardings for ``tree`` (arrays or shapes): split along ``axis`` where that axis
+        is the characters' batch, replicated elsewhere."""
+        def one(x):
+            if len(x.shape) > axis and x.shape[axis] == self.nsim:
+                return NamedSharding(self.mesh, PartitionSpec(*[None] * axis, self.AXIS))
+            return self.replicated
+        return jax.tree.map(one, tree)
+
+    def rollout(self) -> Rollout:
+        """The shardings of a :class:`Rollout`: time-major, so split along axis 1, but
+        ``last_obs`` [B, O] along axis 0."""
+        by_time = NamedSharding(self.mesh, PartitionSpec(None, self.AXIS))
+        by_sim = NamedSharding(self.mesh, PartitionSpec(self.AXIS))
+        return Rollout(*[by_sim if f == "last_obs" else by_time for f in Rollout._fields])
+
+
 class DeviceCollector:
-    """``nsim`` characters of ``spec`` on MJX, collected on the device."""
+    """``nsim`` characters of ``spec`` on MJX, collected on the device (or devices:
+    :class:`Devices`)."""
 
     backend = "mjx"
 
@@ -173,8 +221,11 @@ class DeviceCollector:
             raise UsageError(problems[0])
         tab = perturb.table(spec.perturbations, spec.character_desc, self.tables.layout,
                             self.tables.ctrl_dt)
-        self.device_env = DeviceEnv(self.tables, nsim, tab)
-        self.carry = jax.jit(self.device_env.init)(seed)
+        self.devices = Devices(nsim)
+        self.device_env = DeviceEnv(self.tables, nsim, tab,
+                                    self.devices.mesh if self.devices.count > 1 else None)
+        self._carry_shardings = self.devices.split(jax.eval_shape(self.device_env.init, seed))
+        self.carry = jax.jit(self.device_env.init, out_shardings=self._carry_shardings)(seed)
         self.diverged_resets = 0
         self._collect = None
 
@@ -184,9 +235,14 @@ class DeviceCollector:
 
     def prepare(self, learner: Learner, unroll: int) -> None:
         """Collect for ``learner``, ``unroll`` control steps per iteration (jitted once)."""
-        self._collect = jax.jit(functools.partial(collect, self.device_env, learner, unroll))
+        self._collect = jax.jit(functools.partial(collect, self.device_env, learner, unroll),
+                                out_shardings=(self._carry_shardings, self.devices.rollout(),
+                                               self.devices.replicated))
 
     def collect(self, state: TrainingState) -> tuple[Rollout, EpisodeSums]:
+        """One iteration's rollout; ``state`` (the learner's) is replicated on the devices
+        first (a no-op once it is: the update's outputs keep their inputs' layout)."""
+        state = jax.device_put(state, self.devices.replicated)
         self.carry, data, sums = self._collect(state, self.carry, getattr(self, "_lock", None))
         jax.block_until_ready(data)
         self.diverged_resets += int(jax.device_get(sums.diverged))
@@ -202,7 +258,8 @@ class DeviceCollector:
 
     def set_state(self, d: dict) -> None:
         try:
-            self.carry = mjx_lib.tree_from_arrays(self.carry, d["device"])
+            self.carry = jax.device_put(mjx_lib.tree_from_arrays(self.carry, d["device"]),
+                                        self._carry_shardings)
         except ValueError:
             raise UsageError("the checkpoint's environment state is not an MJX run's of this "
                              "spec; resume it with the backend it was trained with") from None

@@ -118,8 +118,9 @@ class Run:
         cfg = self.cfg = start.cfg
         self.spec, self.run_dir, self.keep, self.progress = spec, run_dir, keep, progress
         if backend == "mjx":
+            devices = jax.local_devices()
             progress(f"compiling the MJX rollout ({cfg.envs} characters x {cfg.unroll} steps) "
-                     f"on {jax.devices()[0].platform}")
+                     f"on {len(devices)} {devices[0].platform} device(s)")
         self.collector = make_collector(backend, spec, cfg.envs, cfg.seed)
         t = self.collector.tables
         self.learner = Learner(cfg, t.obs_dim, t.action_dim, mirror=mirror.for_learner(spec))
