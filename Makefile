@@ -79,7 +79,7 @@ test: install
 	npm --prefix $(WEB) test
 
 # The tests not marked slow (no training, MJX compilation, browser or subprocess): about
-# two minutes on 2 cores; `make test` runs them all.
+# ten minutes on 2 cores; `make test` runs them all.
 test-fast: install
 	$(BIN)/python -m pytest -m "not slow"
 	npm --prefix $(WEB) test
