@@ -6,11 +6,29 @@ themselves.
 """
 
 import contextlib
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
 
 MJX_CACHE = Path(__file__).parent.parent / ".pytest_cache" / "jax-mjx"
+
+# One persistent cache of compiled code for the whole session, set before JAX is
+# imported: the test process and every process it starts (`anima train`, the studio's
+# trainers, sweep trials, exports) compile a function once and load it afterwards. A
+# training's fixed cost is mostly compilation (a tiny run from the command line: 85 s
+# cold, 43 s warm on a busy 2-core machine). Fresh each session, so a run here costs
+# what it costs on CI; modules that keep their own cache switch to it and back.
+SESSION_CACHE = Path(tempfile.mkdtemp(prefix="anima-tests-jax-"))
+SESSION_MIN_COMPILE_S = 1.0
+os.environ["JAX_COMPILATION_CACHE_DIR"] = str(SESSION_CACHE)
+os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = str(SESSION_MIN_COMPILE_S)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    shutil.rmtree(SESSION_CACHE, ignore_errors=True)
 
 E2E = Path(__file__).parent / "e2e"
 
@@ -38,8 +56,9 @@ def _compiled_functions_freed_after_each_module():
 
 @contextlib.contextmanager
 def jax_compilation_cache(directory: Path, min_compile_s: float):
-    """JAX's persistent cache of compiled code in ``directory`` while the block runs (JAX
-    reads the setting when its cache first initializes: it is reset around the block)."""
+    """JAX's persistent cache of compiled code in ``directory`` while the block runs, the
+    session's (:data:`SESSION_CACHE`) after it (JAX reads the setting when its cache first
+    initializes: it is reset around the block)."""
     import jax
 
     try:
@@ -53,7 +72,8 @@ def jax_compilation_cache(directory: Path, min_compile_s: float):
     try:
         yield
     finally:
-        jax.config.update("jax_compilation_cache_dir", None)
+        jax.config.update("jax_compilation_cache_dir", str(SESSION_CACHE))
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", SESSION_MIN_COMPILE_S)
         reset_cache()
 
 
