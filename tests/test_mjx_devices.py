@@ -25,8 +25,6 @@ from anima.errors import UsageError
 from anima.physics import mjx as mjx_lib
 from anima.train.device import Devices
 
-from conftest import MJX_CACHE
-
 pytestmark = pytest.mark.skipif(mjx_lib.import_error() is not None,
                                 reason=str(mjx_lib.import_error()))
 
@@ -39,8 +37,6 @@ COMPARED = ("Environment/Cumulative Reward", "Tracking/CoMVelX", "Losses/Value L
 TRAIN = f"""
 import json, sys
 import jax
-jax.config.update("jax_compilation_cache_dir", {str(MJX_CACHE)!r})
-jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
 from anima import spec, train
 out = train.train(spec.load(sys.argv[1]), sys.argv[2], steps={DECISIONS},
                   report_steps={ENVS * UNROLL}, progress=print)
