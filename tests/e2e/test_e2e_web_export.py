@@ -239,22 +239,39 @@ def test_squat_follows_its_pelvis_height_slider(site, web):
 
 
 def test_hands_follow_their_targets(site, web):
+    """The hand's target dropped at the start of an episode (paused, reset, set, resumed):
+    hands' episodes last 3 s, so 2 s counted from the page's own steps stay in one episode
+    however late this test's commands arrive."""
     manifest = open_page(web, site.url("hands"))
     item = next(i for i in manifest["hello"]["items"] if i["label"] == "LeftHand")
     web.wait_for_function("window.__anima_play.lastFrame.values.LeftHand[0] !== null")
-    start = [float(x) for x in web.text_content("[data-testid='value-LeftHand']").strip("()").split(",")]
-    # the far corner of the box from where the hand is now, pulled in a little (reachable)
+    web.click("[data-testid=play-reset]")  # the hand where an episode starts (the initial pose)
+    at_start = "(f) => f.t < 0.1 && f.values.LeftHand[0] !== null"
+    web.wait_for_function(f"window.__anima_play.since(0).some({at_start})", timeout=30_000)
+    start = web.evaluate(f"window.__anima_play.since(0).find({at_start}).values.LeftHand")
+    # the far corner of the box from there, pulled in a little (reachable)
     goal = [lo + 0.15 * (hi - lo) if abs(s - lo) > abs(s - hi) else hi - 0.15 * (hi - lo)
             for s, lo, hi in zip(start, item["min"], item["max"])]
+    web.click("[data-testid=play-pause]")
+    web.wait_for_function("window.__anima_play.lastFrame.paused === true")
+    web.click("[data-testid=play-reset]")
     web.evaluate("(g) => window.__anima_play.view.client.setNow('LeftHand', g)", goal)  # a dropped sphere
     web.wait_for_function("window.__anima_play.lastFrame.held.length === 3", timeout=10_000)
-    simulate(web, 2.0)
-    now = [float(x) for x in web.text_content("[data-testid='value-LeftHand']").strip("()").split(",")]
+    paused_at = web.evaluate("window.__anima_play.lastFrame.step")
+    web.click("[data-testid=play-pause]")
+    steps = round(2.0 / manifest["ctrl_dt"])
+    web.wait_for_function("(s) => window.__anima_play.lastFrame.step >= s", arg=paused_at + steps,
+                          timeout=120_000)
+    frame = next(f for f in frames_since(web, paused_at) if f["step"] >= paused_at + steps)
+    now = frame["values"]["LeftHand"]
     before, after = math.dist(start, goal), math.dist(now, goal)
-    print(f"\nhands: LeftHand {start} -> target {[round(g, 2) for g in goal]}: distance {before:.2f} -> "
-          f"{after:.2f} m after 2 s")
+    print(f"\nhands: LeftHand {[round(x, 2) for x in start]} -> target {[round(g, 2) for g in goal]}: "
+          f"distance {before:.2f} -> {after:.2f} m after 2 s (at t = {frame['t']} s)")
+    assert frame["t"] == pytest.approx(2.0, abs=0.1), "the 2 s crossed an episode's end"
     assert before > 0.15, (start, goal)
     assert after < 0.5 * before, f"the hand is {after:.2f} m from its target (was {before:.2f})"
+    shown_now = web.text_content("[data-testid='value-LeftHand']").strip("()").split(",")
+    assert len(shown_now) == 3 and all(math.isfinite(float(x)) for x in shown_now), shown_now
     assert not web.errors, web.errors
 
 
