@@ -188,14 +188,11 @@ class Devices:
         self.mesh = Mesh(np.asarray(devices), (self.AXIS,))
         self.replicated = NamedSharding(self.mesh, PartitionSpec())
 
-    def split(self, tree, axis: int = 0):
-        """Shardings for ``tree`` (arrays or shapes): split along ``axis`` where that axis
+    def split(self, tree):
+        """Shardings for ``tree`` (arrays or shapes): split along the first axis where it
         is the characters' batch, replicated elsewhere."""
-        def one(x):
-            if len(x.shape) > axis and x.shape[axis] == self.nsim:
-                return NamedSharding(self.mesh, PartitionSpec(*[None] * axis, self.AXIS))
-            return self.replicated
-        return jax.tree.map(one, tree)
+        by_sim = NamedSharding(self.mesh, PartitionSpec(self.AXIS))
+        return jax.tree.map(lambda x: by_sim if x.shape[:1] == (self.nsim,) else self.replicated, tree)
 
     def rollout(self) -> Rollout:
         """The shardings of a :class:`Rollout`: time-major, so split along axis 1, but
