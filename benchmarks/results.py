@@ -45,13 +45,10 @@ def spec_path(name: str) -> Path:
 
 def sweep_label(name: str) -> str | None:
     """The preset's first steered scalar with a fixed range (``eval --sweep``), if any."""
+    from anima import bars
     from anima import spec as spec_lib
 
-    spec = spec_lib.load(spec_path(name))
-    for item in spec.realtime_info:
-        if item.generation != "random_during_episode":
-            return item.label
-    return None
+    return bars.sweep_label(spec_lib.load(spec_path(name)))
 
 
 def _run_dir(args, name: str) -> Path:
@@ -203,102 +200,6 @@ def _eval_one(name: str, run: Path, episodes: int) -> dict | None:
     return json.loads(res.stdout)
 
 
-def _within(sweep: dict, bar: float) -> str:
-    """The swept values tracked within ``bar``: "k/n values, lo..hi" (the widest run)."""
-    ok = [m <= bar for m in sweep["mae"]]
-    best, cur = (0, -1), None
-    for i, good in enumerate(ok + [False]):
-        if good and cur is None:
-            cur = i
-        if not good and cur is not None:
-            if i - cur > best[1] - best[0] + 1:
-                best = (cur, i - 1)
-            cur = None
-    span = (f"{sweep['values'][best[0]]:g}..{sweep['values'][best[1]]:g}"
-            if best[1] >= best[0] else "none")
-    return f"{sum(ok)}/{len(ok)} values within, widest run {span}"
-
-
-def _top_speed(name: str) -> float:
-    """The top of the preset's CoMVelX range (3 m/s for the Walker's)."""
-    from anima import spec as spec_lib
-
-    spec = spec_lib.load(spec_path(name))
-    return max(item.max for item in spec.realtime_info if item.label == "CoMVelX")
-
-
-def _quadruped_speed_bar(r: dict):
-    """Every held speed within 25% of itself or 0.3 m/s, whichever is larger; falls <= 1/3."""
-    sweep = r["sweep"]
-    allowed = [max(0.25 * v, 0.3) for v in sweep["values"]]
-    within = [m <= a for m, a in zip(sweep["mae"], allowed)]
-    worst = max(m / a for m, a in zip(sweep["mae"], allowed))
-    ok = all(within) and r["fall_rate"] <= 1 / 3
-    return "every speed within 25% of itself or 0.3 m/s, falls <= 1/3", \
-        (f"worst {worst:.2f} of its allowance, mean MAE {sweep['mean_mae']:.2f} m/s "
-         f"({sum(within)}/{len(within)} values within)"), ok
-
-
-def _pair_figures(pairs: dict) -> str:
-    short = lambda p: p.replace("toe_", "").replace("front_", "F").replace("back_", "H") \
-        .replace("left", "L").replace("right", "R")  # noqa: E731
-    return ", ".join(f"{short(p).replace('|', '-')} {c:+.2f}" for p, c in pairs.items()
-                     if c is not None)
-
-
-def _bar(name: str, r: dict):
-    """(what is measured, the measured figure, passes?) for a preset's eval result."""
-    track = {k: v["mae"] for k, v in r["tracking"].items()}
-    gait = r.get("gait") or {}
-    if "sweep" in r and r["sweep"]["label"] == "CoMVelX" and name.startswith("quadruped"):
-        return _quadruped_speed_bar(r)
-    if "sweep" in r and r["sweep"]["label"] == "CoMVelX":
-        w = r["sweep"]["worst_mae"]
-        top = _top_speed(name)
-        ok = w <= 0.4 and r["fall_rate"] <= 1 / 3 and r["sweep"]["values"][-1] >= top
-        return f"every speed 0..{top:g} m/s within 0.4 m/s MAE, falls <= 1/3", \
-            f"worst {w:.2f} m/s, mean {r['sweep']['mean_mae']:.2f} ({_within(r['sweep'], 0.4)})", ok
-    pairs = gait.get("pair_correlations")
-    if pairs and name == "quadruped-trot":
-        diag = [pairs["toe_front_left|toe_back_right"], pairs["toe_front_right|toe_back_left"]]
-        return "diagonal feet in phase: both diagonal contact correlations >= +0.5", \
-            _pair_figures(pairs), all(c is not None and c >= 0.5 for c in diag)
-    if pairs and name == "quadruped-bound":
-        lateral = [pairs["toe_front_left|toe_front_right"], pairs["toe_back_right|toe_back_left"]]
-        return "twin feet together: front and hind pair contact correlations >= +0.5", \
-            _pair_figures(pairs), all(c is not None and c >= 0.5 for c in lateral)
-    if name == "squat":
-        w = r["sweep"]["worst_mae"]
-        return "pelvis height within 0.08 m over 0.4..1.0 m", \
-            f"mean {r['sweep']['mean_mae']:.3f} m, worst {w:.3f} ({_within(r['sweep'], 0.08)})", w <= 0.08
-    if name == "hands":
-        worst = max(track.values())
-        return "hands within 0.10 m", ", ".join(f"{k} {v:.3f} m" for k, v in track.items()), worst <= 0.10
-    if name.startswith("path"):
-        v = next(iter(track.values()))
-        return "pelvis within 0.5 m of the moving target", f"{v:.2f} m", v <= 0.5
-    corr = gait.get("contact_correlation")
-    c = "n/a" if corr is None else f"{corr:+.2f}"
-    if name.startswith("biped"):
-        return "L/R contact correlation <= -0.5", c, corr is not None and corr <= -0.5
-    if name.startswith("kangaroo"):
-        return "L/R contact correlation >= +0.5", c, corr is not None and corr >= 0.5
-    if name.startswith("gallop"):
-        lead = gait.get("lead_consistency")
-        return "one foot leads consistently", \
-            f"lead consistency {'n/a' if lead is None else f'{lead:.2f}'}, corr {c}", None
-    # stairs and doors: the mean over the episodes, not the best one, must reach the bar
-    if name == "stairs":
-        n = r["stairs"]["steps_climbed_mean"]
-        return "at least 5 steps climbed (episode mean)", \
-            f"mean {n:.1f}, best {r['stairs']['steps_climbed_max']}", n >= 5
-    if name == "doors":
-        n = r["doors"]["openings_passed_mean"]
-        return "at least 2 openings passed (episode mean)", \
-            f"mean {n:.1f}, best {r['doors']['openings_passed_max']}", n >= 2
-    return "runs forward (no bar)", f"CoMVelX {(r.get('means') or {}).get('CoMVelX') or 0:.2f} m/s", None
-
-
 # (key, what it is, format) of the rows ``table`` prints, in this order
 def cmd_table(args) -> int:
     """A markdown head-to-head table (mean ± std over seeds, then each run) from a compare JSON."""
@@ -309,7 +210,11 @@ def cmd_table(args) -> int:
 
 
 def cmd_report(args) -> int:
-    """A markdown table of every preset with an eval JSON in OUT."""
+    """A markdown table of every preset with an eval JSON in OUT, each judged by its bar
+    (:func:`anima.bars.judge`)."""
+    from anima import bars
+    from anima import spec as spec_lib
+
     out = Path(args.out)
     print("| preset | steps | training wall (cores) | bar | measured | falls | episode s | verdict |")
     print("| --- | ---: | --- | --- | --- | ---: | ---: | --- |")
@@ -319,7 +224,7 @@ def cmd_report(args) -> int:
             print(f"| {name} | – | not trained yet | | | | | |")
             continue
         r = json.loads(path.read_text())
-        what, measured, ok = _bar(name, r)
+        what, measured, ok = bars.judge(name, r, spec_lib.load(spec_path(name)))
         wall = r.get("training_wall_s")
         wall_s = f"{wall / 60:.0f} min ({r.get('training_cores')})" if wall else "?"
         verdict = {True: "meets the bar", False: "falls short", None: "see text"}[ok]

@@ -6,36 +6,32 @@
 trains PRESET (presets/PRESET.yaml, a variant in benchmarks/variants/PRESET.yaml, or a
 spec file ending in .yaml, judged by its file name) and, every N decisions (500,000),
 evaluates the checkpoint as ``anima eval RUN --sweep LABEL`` does (LABEL: the preset's
-steered scalar, :func:`results.sweep_label`; 16 ten-second episodes) and judges it with
-the bar of docs/results.md (:func:`results._bar`). It stops at the first evaluation that
-meets the bar, or at M decisions (10,000,000), and reports the decisions and the training
-wall-clock at that evaluation, the evaluations' time apart, and the machine's cores.
+steered scalar, :func:`anima.bars.sweep_label`; 16 ten-second episodes) and judges it
+with the bar of docs/results.md (:func:`anima.bars.judge`; a preset without a bar is
+refused before it trains). It stops at the first evaluation that meets the bar, or at M
+decisions (10,000,000), and reports the decisions and the training wall-clock at that
+evaluation, the evaluations' time apart, and the machine's cores. Exit 0: met; 1: not
+met; 2: a usage error.
 
-The training is the one ``anima train --steps M`` does, cut at each evaluation point: the
-runner's loop (:class:`anima.train.runner.Run`) is stopped there with a checkpoint and
-continued in the same process, so the learner is compiled once and the parameters are
-those of an uninterrupted run (the learning rate decays linearly over M: M is part of
-what is measured). The training clock runs from before the run is set up until each
-checkpoint and stops during the evaluations.
+The measurement is :func:`anima.time_to_bar.measure` (its docstring says how it
+trains): the training is the one ``anima train --steps M`` does, cut at each evaluation
+point, with the learning rate decaying linearly over M (M is part of what is
+measured); the training clock stops during the evaluations.
 
 A benchmark run resumes: run the same command again and it continues from RUN's newest
 checkpoint and its log, RUN/time_to_bar.jsonl (one JSON object a line, each appended
 whole and synced: "start" per process, "checkpoint" with the training clock at each
 checkpoint, "eval" per evaluation). A finished run only prints its report.
 ``--set training.learning_rate=0.001`` (dotted paths into the spec's YAML form, as in a
-sweep file) measures other learner settings; ``anima sweep`` trials can run it.
+sweep file) measures other learner settings; an ``anima sweep`` file with ``until_bar``
+measures every trial so (docs/sweeps.md).
 """
 
 import argparse
 import json
-import os
 import sys
-import time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
-import numpy as np
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # results.py beside this file
@@ -44,36 +40,11 @@ import results  # noqa: E402
 
 from anima.cli import _positive_float, _positive_int  # noqa: E402  (the CLI's argument types)
 from anima.errors import UsageError  # noqa: E402
+from anima.time_to_bar import (  # noqa: E402
+    EPISODES, EVERY, MAX_STEPS, SECONDS, Trial, load_spec, measure, report_line)
 
-LOG = "time_to_bar.jsonl"
-EVERY = 500_000          # decisions between evaluations
-MAX_STEPS = 10_000_000   # decisions at most (the learning rate's linear decay spans them)
-EPISODES = 16            # evaluation: simulations (one per swept value), as results.py
-SECONDS = 10.0           # ... of simulated time each
 EXIT_USAGE = 2
 
-
-@dataclass(frozen=True)
-class Trial:
-    """What one benchmark run measures; a resumed run must be given the same."""
-
-    name: str                    # the bar's name (results._bar dispatches on it)
-    spec_file: Path
-    seed: int | None = None
-    every: int = EVERY
-    max_steps: int = MAX_STEPS
-    sets: dict = field(default_factory=dict)   # dotted path -> value
-    episodes: int = EPISODES
-    seconds: float = SECONDS
-
-    def settings(self) -> dict:
-        """The settings a resume must match (the log's "start" records hold them)."""
-        return {"preset": self.name, "seed": self.seed, "every": self.every,
-                "max_steps": self.max_steps, "set": self.sets, "episodes": self.episodes,
-                "seconds": self.seconds}
-
-
-# -- the pieces: spec, evaluation, judgment, log ------------------------------------
 
 def spec_file(name: str) -> tuple[str, Path]:
     """(bar name, spec file) of PRESET; UsageError naming the places looked in."""
@@ -87,22 +58,6 @@ def spec_file(name: str) -> tuple[str, Path]:
         raise UsageError(f"unknown preset {name!r}: no presets/{name}.yaml or "
                          f"benchmarks/variants/{name}.yaml")
     return name, path
-
-
-def load_spec(trial: Trial):
-    """The trial's spec: the file with ``trial.sets`` applied; UsageError in one line."""
-    from anima import spec as spec_lib
-    from anima.spec.errors import SpecError
-    from anima.sweep.file import apply, parse_path
-
-    try:
-        data = spec_lib.read_yaml(trial.spec_file.read_text(encoding="utf-8")) or {}
-        for key, value in trial.sets.items():
-            apply(data, parse_path(key), value, trial.spec_file.name)
-        return spec_lib.from_dict(data, trial.spec_file.resolve().parent)
-    except SpecError as err:
-        raise UsageError(f"{trial.spec_file}{' with --set' if trial.sets else ''}: {err}") \
-            from None
 
 
 def parse_set(text: str) -> tuple[str, object]:
@@ -119,244 +74,6 @@ def parse_set(text: str) -> tuple[str, object]:
         raise argparse.ArgumentTypeError(f"{text!r}: expected PATH=VALUE")
     return key, yaml.safe_load(value)
 
-
-def evaluate_checkpoint(run_dir: Path, trial: Trial, spec) -> dict:
-    """``anima eval RUN --json [--sweep LABEL]`` of the run's newest checkpoint."""
-    from anima import evaluate, policy
-
-    label = next((i.label for i in spec.realtime_info
-                  if i.generation != "random_during_episode"), None)  # results.sweep_label
-    pol = policy.load(run_dir)
-    return evaluate.evaluate(pol, episodes=trial.episodes, seconds=trial.seconds, sweep=label)
-
-
-def judge(name: str, result: dict) -> tuple[str, str, bool | None]:
-    """(the bar, the measured figure, met?) as docs/results.md judges it. An evaluation
-    without tracking samples (every episode ended within the settling time: its errors
-    read 0) meets no bar."""
-    bar, measured, ok = results._bar(name, result)
-    if ok and not np.any(result.get("tracking_samples", 1)):
-        return bar, f"{measured}; no tracking samples (every episode ended early)", False
-    return bar, measured, ok
-
-
-def read_log(path: Path) -> list[dict]:
-    """The log's records; a torn last line (a kill mid-write) is cut off the file."""
-    if not path.exists():
-        return []
-    data = path.read_bytes()
-    if data and not data.endswith(b"\n"):  # never synced whole: drop it
-        data = data[:data.rfind(b"\n") + 1]
-        with open(path, "r+b") as f:
-            f.truncate(len(data))
-    return [json.loads(line) for line in data.decode().splitlines() if line.strip()]
-
-
-def append(path: Path, record: dict) -> None:
-    """One record, written whole in one append and synced."""
-    line = (json.dumps(record) + "\n").encode()
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-    try:
-        os.write(fd, line)
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def cores() -> dict:
-    return {"cpu_count": os.cpu_count(), "affinity": len(os.sched_getaffinity(0))
-            if hasattr(os, "sched_getaffinity") else os.cpu_count()}
-
-
-# -- the report --------------------------------------------------------------------
-
-def current(records: list[dict]) -> list[dict]:
-    """The evaluations that count: those of steps a later resume did not go back past
-    (a resume from an older checkpoint, the newer one corrupt, trains them again)."""
-    evals: list[dict] = []
-    for r in records:
-        if r["event"] == "start":
-            evals = [e for e in evals if e["step"] <= r["step"]]
-        elif r["event"] == "eval":
-            evals.append(r)
-    return evals
-
-
-def report(records: list[dict], trial: Trial) -> dict:
-    """The benchmark's result from its log: the first evaluation that met the bar."""
-    evals = current(records)
-    met = next((r for r in evals if r["ok"]), None)
-    upto = evals if met is None else evals[:evals.index(met) + 1]
-    starts = [r for r in records if r["event"] == "start"]
-    machines = [dict(t) for t in {tuple(sorted(r["cores"].items())) for r in starts}]
-    last = met or (evals[-1] if evals else None)
-    return {**trial.settings(), "met": met is not None,
-            "step": None if met is None else met["step"],
-            "train_s": None if last is None else last["train_s"],
-            "trained_to": None if last is None else last["step"],
-            "eval_s": sum(r["eval_s"] for r in upto), "evaluations": len(upto),
-            "bar": None if last is None else last["bar"],
-            "measured": None if last is None else last["measured"],
-            "cores": starts[-1]["cores"] if starts else cores(),
-            **({"machines": machines} if len(machines) > 1 else {}),
-            "evals": [{k: r[k] for k in ("step", "train_s", "eval_s", "ok", "measured")}
-                      for r in evals]}
-
-
-def report_line(out: dict) -> str:
-    c = out["cores"]
-    where = f"{c['cpu_count']} cores, {c['affinity']} usable"
-    if out["trained_to"] is None:
-        return f"{out['preset']}: no evaluation yet"
-    evals = f"evaluations {out['eval_s'] / 60:.1f} min ({out['evaluations']})"
-    if out["met"]:
-        return (f"{out['preset']} seed {out['seed']}: met its bar ({out['bar']}) at "
-                f"{out['step']:,} decisions, {out['train_s'] / 60:.1f} min of training "
-                f"({where}); {evals}; {out['measured']}")
-    return (f"{out['preset']} seed {out['seed']}: bar ({out['bar']}) not met by "
-            f"{out['trained_to']:,} decisions, {out['train_s'] / 60:.1f} min of training "
-            f"({where}); {evals}; last: {out['measured']}")
-
-
-# -- the one impure loop -------------------------------------------------------------
-
-class Clock:
-    """Training wall-clock: ``base`` (earlier processes) plus this process's segments."""
-
-    def __init__(self, base: float = 0.0):
-        self.base, self.since = base, None
-
-    def start(self) -> None:
-        self.since = time.perf_counter()
-
-    def stop(self) -> None:
-        self.base, self.since = self.read(), None
-
-    def read(self) -> float:
-        return self.base + (time.perf_counter() - self.since if self.since is not None else 0.0)
-
-
-def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | None = None,
-            checkpoint_seconds: float | None = None) -> dict:
-    """Train and evaluate until the bar is met or ``trial.max_steps``; the report.
-
-    Resumes ``run_dir`` when it holds a run (its spec snapshot). The runner is driven
-    directly (:class:`anima.train.runner.Run`): one ``loop`` per evaluation point, each
-    ending in a checkpoint, then the evaluation with the clock stopped.
-    """
-    from anima.train import rundir, runner
-
-    progress = progress or (lambda line: print(line, flush=True))
-    run_dir = Path(run_dir)
-    log = run_dir / LOG
-    records = read_log(log)
-    _check_same(records, trial, log)
-    if any(r["ok"] for r in current(records)):
-        return report(records, trial)  # measured already
-    spec = load_spec(trial)
-    resume = (run_dir / "spec.yaml").is_file()
-    clock = Clock()
-    clock.start()
-    last_eval = {"line": "no evaluation yet"}
-
-    def show(line: str) -> None:  # the runner's lines, with the latest verdict
-        if line.startswith("stopped (stop_at)"):
-            return  # an evaluation point, not an interruption
-        progress(f"{line}  | {last_eval['line']}" if line.startswith("step ") else line)
-
-    class Timed(runner.Run):
-        def save(self) -> None:  # each checkpoint notes the training clock it counts
-            super().save()
-            append(log, {"event": "checkpoint", "step": self.step, "train_s": clock.read()})
-
-    with rundir.held(run_dir, resume), runner.disk_full_stops(run_dir):
-        start = rundir.start(run_dir, spec, spec.physics.backend, resume, steps=trial.max_steps,
-                             envs=None, seed=trial.seed, note=runner.note)
-        clock.base = _clock_at(records, start.step, log)
-        append(log, {"event": "start", "step": start.step, "time": time.time(),
-                     "cores": cores(), **trial.settings()})
-        run = Timed(spec, run_dir, start, spec.physics.backend, runner.KEEP, show,
-                    resumed=resume)
-        evals = [r for r in current(records) if r["step"] <= start.step]
-        done = {r["step"] for r in evals}
-        if evals:
-            last_eval["line"] = _verdict(evals[-1])
-        try:
-            while True:
-                if run.step not in done and (run.step >= run.total or (
-                        run.step > 0 and run.step >= _next_point(evals, trial.every))):
-                    clock.stop()
-                    t0 = time.perf_counter()
-                    result = evaluate_checkpoint(run_dir, trial, spec)
-                    bar, measured, ok = judge(trial.name, result)
-                    if ok is None:
-                        raise UsageError(f"{trial.name}: has no bar to meet ({bar}): "
-                                         "docs/results.md judges it by eye")
-                    rec = {"event": "eval", "step": run.step, "train_s": clock.read(),
-                           "eval_s": time.perf_counter() - t0, "ok": bool(ok), "bar": bar,
-                           "measured": measured, "result": result}
-                    append(log, rec)
-                    evals.append(rec)
-                    done.add(run.step)
-                    last_eval["line"] = _verdict(rec)
-                    progress(f"time_to_bar: {last_eval['line']} (evaluated in "
-                             f"{rec['eval_s']:.0f} s; {rec['train_s'] / 60:.1f} min of training)")
-                    clock.start()
-                    if ok:
-                        break
-                if run.step >= run.total:
-                    break
-                out = run.loop(min(_next_point(evals, trial.every), run.total),
-                               runner.REPORT_STEPS, runner.CHECKPOINT_STEPS,
-                               runner.CHECKPOINT_SECONDS if checkpoint_seconds is None
-                               else checkpoint_seconds)
-                if out["signal"] is not None:
-                    raise KeyboardInterrupt  # checkpointed: the same command resumes
-        finally:
-            run.close()
-    return report(read_log(log), trial)
-
-
-def _next_point(evals: list[dict], every: int) -> int:
-    """The evaluation point after the last evaluation: the next multiple of ``every``."""
-    last = evals[-1]["step"] if evals else 0
-    return (last // every + 1) * every
-
-
-def _clock_at(records: list[dict], step: int, log: Path) -> float:
-    """The training clock of the checkpoint a resume starts from (0 for a fresh run)."""
-    if step == 0:
-        return 0.0
-    marks = [r for r in records if r["event"] in ("checkpoint", "eval") and r["step"] <= step]
-    if not marks:
-        raise UsageError(f"{log}: no record of the training time to step {step:,} (not a "
-                         "time_to_bar run directory?): choose a new --run-dir")
-    at = max(r["step"] for r in marks)
-    if at != step:
-        print(f"{log}: no record at step {step:,}: its training clock is taken from "
-              f"step {at:,}", file=sys.stderr)
-    return [r for r in marks if r["step"] == at][-1]["train_s"]
-
-
-def _verdict(rec: dict) -> str:
-    return (f"eval at {rec['step']:,}: {'meets the bar' if rec['ok'] else 'falls short'} "
-            f"({rec['measured']})")
-
-
-def _check_same(records: list[dict], trial: Trial, log: Path) -> None:
-    starts = [r for r in records if r["event"] == "start"]
-    if not starts:
-        return
-    first = {k: starts[0].get(k) for k in trial.settings()}
-    given = json.loads(json.dumps(trial.settings()))  # as the log holds it
-    for key, value in given.items():
-        if first[key] != value:
-            raise UsageError(f"{log}: this run was started with {key} {first[key]!r}, not "
-                             f"{value!r}: resume it with the same settings, or choose a new "
-                             "--run-dir")
-
-
-# -- the command line --------------------------------------------------------------
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, not usage + error

@@ -1,4 +1,4 @@
-"""benchmarks/results.py: the verdicts docs/results.md prints, and its head-to-head table."""
+"""benchmarks/results.py: its head-to-head table (its verdicts are anima.bars': test_bars.py)."""
 
 import json
 
@@ -10,38 +10,6 @@ from _scripts import load_benchmark
 @pytest.fixture(scope="module")
 def results():
     return load_benchmark("results")
-
-
-def _result(**extra):
-    r = {"tracking": {}, "gait": {}, "means": {}, "fall_rate": 0.0}
-    r.update(extra)
-    return r
-
-
-def test_gait_bars_read_the_contact_correlation(results):
-    run = _result(gait={"contact_correlation": -0.42})
-    assert results._bar("biped", run)[2] is False  # -0.42 is not <= -0.5
-    assert results._bar("biped", _result(gait={"contact_correlation": -0.5}))[2] is True
-    assert results._bar("kangaroo", _result(gait={"contact_correlation": 0.64}))[2] is True
-    assert results._bar("kangaroo", _result(gait={"contact_correlation": None}))[2] is False
-    assert results._bar("gallop", run)[2] is None  # no numeric bar: "see text"
-
-
-def test_stairs_and_doors_bars_use_the_episode_mean_not_the_best(results):
-    assert results._bar("stairs", _result(stairs={"steps_climbed_mean": 4.9,
-                                                  "steps_climbed_max": 10}))[2] is False
-    doors = _result(doors={"openings_passed_mean": 1.04, "openings_passed_max": 3})
-    what, measured, ok = results._bar("doors", doors)
-    assert ok is False and measured == "mean 1.0, best 3"
-
-
-def test_velocity_bar_needs_the_whole_range_and_few_falls(results):
-    sweep = {"label": "CoMVelX", "worst_mae": 0.2, "mean_mae": 0.1, "values": [0.0, 1.5, 3.0],
-             "mae": [0.1, 0.2, 0.1]}
-    assert results._bar("velocity-run", _result(sweep=sweep))[2] is True
-    assert results._bar("velocity-run", _result(sweep=sweep, fall_rate=0.34))[2] is False
-    short = dict(sweep, values=[0.0, 1.0, 2.0])
-    assert results._bar("velocity-run", _result(sweep=short))[2] is False
 
 
 def test_table_prints_mean_spread_and_every_run(results, tmp_path, capsys):

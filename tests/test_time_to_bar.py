@@ -1,4 +1,5 @@
-"""benchmarks/time_to_bar.py: the decisions and training time to a preset's bar, resumable."""
+"""anima.time_to_bar and its command line, benchmarks/time_to_bar.py: the decisions and
+training time to a preset's bar, resumable."""
 
 import json
 import time
@@ -10,7 +11,9 @@ import yaml
 
 from anima import policy
 from anima import spec as spec_lib
+from anima import time_to_bar as core
 from anima import train
+from anima.errors import UsageError
 from anima.ppo import checkpoint
 
 from _runs import deterministic, metrics_rows
@@ -22,6 +25,13 @@ EVAL = dict(episodes=2, seconds=0.2)  # a tiny evaluation: 2 simulations, 0.2 s 
 
 @pytest.fixture(scope="module")
 def ttb():
+    """The measurement (the package's module)."""
+    return core
+
+
+@pytest.fixture(scope="module")
+def script():
+    """Its command line (benchmarks/time_to_bar.py)."""
     return load_benchmark("time_to_bar")
 
 
@@ -38,8 +48,9 @@ def _trial(ttb, tmp_path, **kw):
 
 
 def _bar_from(ttb, monkeypatch, step: int | None):
-    """A bar met from ``step`` decisions on (never with None)."""
-    monkeypatch.setattr(ttb, "judge", lambda name, r: (
+    """A bar met from ``step`` decisions on (never with None), for the reaching task."""
+    monkeypatch.setattr(ttb, "problem", lambda name, spec: None)
+    monkeypatch.setattr(ttb, "judge", lambda name, r, spec: (
         f"step >= {step}", f"step {r['step']}", step is not None and r["step"] >= step))
 
 
@@ -132,18 +143,10 @@ def test_report_counts_up_to_the_first_met_evaluation_of_the_current_history(ttb
         in ttb.report_line(out)
 
 
-def test_an_evaluation_without_tracking_samples_meets_no_bar(ttb):
-    sweep = {"label": "CoMVelX", "worst_mae": 0.0, "mean_mae": 0.0, "values": [0.0, 3.0],
-             "mae": [0.0, 0.0]}
-    result = {"tracking": {}, "gait": {}, "means": {}, "fall_rate": 0.0, "sweep": sweep}
-    assert ttb.judge("velocity-run", {**result, "tracking_samples": 40})[2] is True
-    assert ttb.judge("velocity-run", {**result, "tracking_samples": 0})[2] is False
-
-
-def test_set_overrides_a_learner_setting(ttb, tmp_path):
+def test_set_overrides_a_learner_setting(ttb, script, tmp_path):
     trial = _trial(ttb, tmp_path, sets={"training.learning_rate": 0.003})
     assert ttb.load_spec(trial).training.learning_rate == 0.003
-    assert ttb.parse_set("training.gamma=0.9") == ("training.gamma", 0.9)
+    assert script.parse_set("training.gamma=0.9") == ("training.gamma", 0.9)
 
 
 @pytest.mark.parametrize("argv, words", [
@@ -154,8 +157,8 @@ def test_set_overrides_a_learner_setting(ttb, tmp_path):
     (["velocity-run", "--set", "training"], "expected PATH=VALUE"),
     (["velocity-run", "--seconds", "0.5"], "--seconds: must be more than 1 s"),
 ])
-def test_user_errors_are_one_line_and_exit_2(ttb, argv, words, capsys, tmp_path):
-    assert ttb.main([*argv, "--run-dir", str(tmp_path / "run")]) == 2
+def test_user_errors_are_one_line_and_exit_2(script, argv, words, capsys, tmp_path):
+    assert script.main([*argv, "--run-dir", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and words in err and err.count("\n") == 1
     assert not (tmp_path / "run").exists()  # refused before anything ran
@@ -166,5 +169,12 @@ def test_resuming_with_other_settings_is_refused(ttb, tmp_path):
     run.mkdir()
     ttb.append(run / "time_to_bar.jsonl", {"event": "start", "step": 0,
                                            **_trial(ttb, tmp_path).settings()})
-    with pytest.raises(ttb.UsageError, match="started with every 128, not 256"):
+    with pytest.raises(UsageError, match="started with every 128, not 256"):
         ttb.measure(_trial(ttb, tmp_path, every=256), run)
+
+
+def test_a_spec_its_bar_cannot_judge_is_refused_before_it_trains(ttb, tmp_path):
+    run = tmp_path / "run"
+    with pytest.raises(UsageError, match="^'reach' has no bar in docs/results.md"):
+        ttb.measure(_trial(ttb, tmp_path), run)
+    assert not run.exists()

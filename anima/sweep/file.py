@@ -3,7 +3,9 @@
 A sweep file names one base spec or several, the fields to vary (dotted paths into
 the spec's YAML form: ``training.gamma``, ``rewards[0].tol_max``, ``symmetry.arms``),
 as a grid (``vary:``, every combination) and/or a list (``variants:``, one set of
-values each), the seeds, the steps of each trial and the evaluations to run on it.
+values each), the seeds, the steps of each trial, the evaluations to run on it, and
+with ``until_bar`` the bar whose first evaluation met ends a trial's training
+(:mod:`anima.time_to_bar`).
 :func:`load` validates all of it, then every trial's spec with the normal spec
 loader, before anything runs; each broken rule is one :class:`SpecError` naming
 the field (``vary.rewards[3].tol_max: the base spec has 2 rewards``).
@@ -255,6 +257,29 @@ class Eval(_Model):
             "set": {k: _number_or_vec(v) for k, v in self.set.items()}}))
 
 
+class UntilBar(_Model):
+    """Each trial trains until its bar is met (:func:`anima.time_to_bar.measure`): an
+    evaluation every ``every`` decisions, judged by the bar of docs/results.md."""
+
+    every: Steps
+    bar: Str | None = None  # the bar's name; default: the variant's base spec's file stem
+    episodes: Envs = 16
+    seconds: Positive = 10.0
+
+    @model_validator(mode="after")
+    def _settles(self) -> UntilBar:
+        from anima.evaluate import SETTLE_S
+
+        if self.seconds <= SETTLE_S:
+            raise fail(f"must be more than {SETTLE_S:g} s (tracking errors count after the "
+                       f"first {SETTLE_S:g} s of an episode; got {self.seconds:g})", "seconds")
+        return self
+
+    def bar_of(self, base: str) -> str:
+        """The bar of a variant of the base spec ``base`` (its file stem)."""
+        return self.bar if self.bar is not None else base
+
+
 class Sweep(_Model):
     """A validated sweep file (the YAML form; :func:`load` reads one)."""
 
@@ -269,6 +294,7 @@ class Sweep(_Model):
     variants: Annotated[tuple[Annotated[dict, BeforeValidator(_variant)], ...],
                         BeforeValidator(sequence)] = ()
     evals: Annotated[tuple[Eval, ...], BeforeValidator(sequence)] = (Eval(),)
+    until_bar: UntilBar | None = None
     trial_name: Str = DEFAULT_TRIAL_NAME
     backend: Annotated[Literal["cpu", "mjx"], BeforeValidator(choice("cpu", "mjx"))] | None = None
     checkpoint_steps: Steps = 500_000
@@ -339,6 +365,7 @@ class Variant:
     base: str  # the base spec's stem
     values: dict  # path -> value (the varied ones: a named variant's and the grid's)
     spec: Any  # the validated anima.spec.Spec
+    base_spec: Any  # the base spec as its file has it (an until_bar bar reads it)
 
 
 @dataclass(frozen=True)
@@ -453,7 +480,8 @@ def _variants(sweep: Sweep):
                 except SpecError as err:
                     raise _trial_error(err, sweep, variant, vi, grid_keys, name) from None
                 _check_evals(sweep, spec, name)
-                yield Variant(name, file.stem, values, spec)
+                _check_bar(sweep, spec, file.stem, name)
+                yield Variant(name, file.stem, values, spec, base)
 
 
 def _apply_at(data: dict, key: str, value: Any, who: str, loc: tuple) -> None:
@@ -498,6 +526,21 @@ def _check_evals(sweep: Sweep, spec, name: str) -> None:
 
         if problems := mjx.spec_problems(spec):
             raise SpecError("backend", f"mjx: {problems[0]} (trial {name})")
+
+
+def _check_bar(sweep: Sweep, spec, base: str, name: str) -> None:
+    """The until_bar bar can judge the trial's evaluations (:func:`anima.bars.problem`)."""
+    from anima import bars
+
+    if sweep.until_bar is None:
+        return
+    bar = sweep.until_bar.bar_of(base)
+    if (why := bars.problem(bar, spec)) is None:
+        return
+    if sweep.until_bar.bar is not None:
+        raise SpecError(("until_bar", "bar"), f"{bar!r} {why} (trial {name})")
+    raise SpecError("until_bar", f"the base spec's name {bar!r} {why}; name a bar with "
+                                 f"until_bar.bar (trial {name})")
 
 
 def _rule(err: UsageError) -> str:

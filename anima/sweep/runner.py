@@ -12,6 +12,7 @@ The sweep's folder (``--storage``, default ``runs/sweeps/NAME``; on a cluster, a
 path every node reaches)::
 
     specs/VARIANT.yaml     each variant's spec, as its trials train it
+    specs/bars/BASE.yaml   with until_bar, each base spec, as its trials' bar reads it
     trials/NAME/           each trial's run directory (``--runs DIR`` puts them elsewhere)
     logs/NAME.log          each trial's training and evaluation output, appended
     state/NAME.json        each trial's phase and attempt (the progress reads it)
@@ -28,12 +29,14 @@ import warnings
 from pathlib import Path
 from typing import Callable
 
+from anima import time_to_bar as ttb
 from anima.errors import UsageError
 from anima.sweep import file as sweep_file
 from anima.sweep import table as table_lib
 from anima.sweep import trial as trial_lib
 
 DEFAULT_STORAGE = Path("runs") / "sweeps"
+SPECS = "specs"
 PROGRESS_S = 10.0
 OBJECT_STORE_BYTES = 200 * 1024 * 1024  # a local runtime's: the tasks pass small records
 LOCAL_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"  # "0": Ray's nodes take the loopback address
@@ -43,56 +46,86 @@ LOCAL_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"  # "0": Ray's nodes take the lo
 
 def prepare(plan: sweep_file.Plan, storage: Path, runs: Path | None = None
             ) -> list[trial_lib.Record]:
-    """Write each variant's spec into ``storage/specs`` and return the trials' records;
+    """Write each variant's spec into ``storage/specs`` (with until_bar, each base spec
+    into ``storage/specs/bars``: the bars read them) and return the trials' records;
     UsageError (one line) if a trial's existing run directory belongs to another spec
-    or was trained past the sweep's steps."""
-    from anima import spec as spec_lib
+    or another kind of trial, or was trained past the sweep's steps."""
     from anima.ppo import checkpoint
 
     storage = storage.resolve()
     runs = (runs or storage / "trials").resolve()
-    specs = storage / "specs"
-    for folder in (storage, specs, runs, storage / "logs", storage / "state"):
+    for folder in (storage, storage / SPECS, runs, storage / "logs", storage / "state"):
         checkpoint.make_dir(folder)
-    files = {}
     for v in plan.variants:
-        path = specs / f"{v.name}.yaml"
-        text = spec_lib.dump(spec_lib.relocated(v.spec, specs)).encode()
-        if not path.is_file() or path.read_bytes() != text:
-            checkpoint.write_atomic(path, text)
-        files[v.name] = path
+        _write_spec(_spec_file(storage, v.name), v.spec)
+        if plan.sweep.until_bar is not None:
+            _write_spec(_bar_spec_file(storage, v.base), v.base_spec)
+    recs = records(plan, storage, runs)
+    check_runs(plan, recs)
+    return recs
+
+
+def records(plan: sweep_file.Plan, storage: Path, runs: Path) -> list[trial_lib.Record]:
+    """The trials' records, their paths under ``storage`` and ``runs`` (nothing written)."""
     s = plan.sweep
     evals = tuple((ev.label, ev.options()) for ev in s.evals)
-    check_runs(plan, runs)
-    records = []
-    for t in plan.trials:
-        run = runs / t.name
-        records.append(trial_lib.Record(
-            name=t.name, seed=t.seed, steps=s.steps, spec_file=str(files[t.variant.name]),
-            run_dir=str(run), log=str(storage / "logs" / f"{t.name}.log"),
-            state=str(storage / "state" / f"{t.name}.json"), evals=evals,
-            checkpoint_steps=s.checkpoint_steps, checkpoint_seconds=s.checkpoint_seconds,
-            report_steps=s.report_steps, backend=s.backend))
-    return records
+    return [trial_lib.Record(
+        name=t.name, seed=t.seed, steps=s.steps, spec_file=str(_spec_file(storage, t.variant.name)),
+        run_dir=str(runs / t.name), log=str(storage / "logs" / f"{t.name}.log"),
+        state=str(storage / "state" / f"{t.name}.json"), evals=evals,
+        checkpoint_steps=s.checkpoint_steps, checkpoint_seconds=s.checkpoint_seconds,
+        report_steps=s.report_steps, backend=s.backend,
+        until_bar=_until_bar(s, t.variant, storage)) for t in plan.trials]
 
 
-def check_runs(plan: sweep_file.Plan, runs: Path) -> None:
+def check_runs(plan: sweep_file.Plan, recs: list[trial_lib.Record]) -> None:
     """The trials' run directories that exist already (an earlier sweep's, or runs trained
-    elsewhere into the same names) are theirs: trained on the trial's spec, not past
-    the sweep's steps; UsageError (one line) otherwise."""
+    elsewhere into the same names) are theirs: trained on the trial's spec, the same kind
+    of trial (:func:`anima.sweep.trial.check_run`), not past the sweep's steps;
+    UsageError (one line) otherwise."""
     from anima.train import rundir
 
-    for t in plan.trials:
-        run = runs / t.name
-        if (run / "spec.yaml").is_file():
-            try:
+    for t, rec in zip(plan.trials, recs, strict=True):
+        run = Path(rec.run_dir)
+        try:
+            if (run / "spec.yaml").is_file():
                 rundir.check_resume(run, t.variant.spec)
-            except UsageError as err:
-                raise UsageError(f"trial {t.name}: {err}") from None
+            trial_lib.check_run(rec)
+        except UsageError as err:
+            raise UsageError(f"trial {t.name}: {err}") from None
         if (done := trial_lib.done_steps(run)) > plan.sweep.steps:
             raise UsageError(f"trial {t.name}: {run} was trained to {done:,} steps, more than "
                              f"the sweep's steps ({plan.sweep.steps:,}): raise steps, or use "
                              "another --runs")
+
+
+def _spec_file(storage: Path, variant: str) -> Path:
+    return storage / SPECS / f"{variant}.yaml"
+
+
+def _bar_spec_file(storage: Path, base: str) -> Path:
+    return storage / SPECS / "bars" / f"{base}.yaml"
+
+
+def _write_spec(path: Path, spec) -> None:
+    """``spec`` into ``path`` (its files' paths relative to it), unless it holds it already."""
+    from anima import spec as spec_lib
+    from anima.ppo import checkpoint
+
+    checkpoint.make_dir(path.parent)
+    text = spec_lib.dump(spec_lib.relocated(spec, path.parent)).encode()
+    if not path.is_file() or path.read_bytes() != text:
+        checkpoint.write_atomic(path, text)
+
+
+def _until_bar(sweep: sweep_file.Sweep, variant: sweep_file.Variant, storage: Path
+               ) -> dict | None:
+    """A trial's :attr:`~anima.sweep.trial.Record.until_bar` (None without until_bar)."""
+    u = sweep.until_bar
+    if u is None:
+        return None
+    return {"bar": u.bar_of(variant.base), "bar_spec": str(_bar_spec_file(storage, variant.base)),
+            "every": u.every, "episodes": u.episodes, "seconds": u.seconds}
 
 
 # -- running it --------------------------------------------------------------------
@@ -187,7 +220,7 @@ def _drive(ray, remote, todo: list, trials_at_once: int | None, results: dict, f
                 rec = flight.pop(ref)
                 try:
                     results[rec.name] = ray.get(ref)
-                    watch.finished(rec)
+                    watch.finished(rec, results[rec.name])
                 except ray.exceptions.RayError as err:
                     failed[rec.name] = _reason(err)
                     watch.failed(rec, failed[rec.name])
@@ -213,7 +246,8 @@ def _reason(err: Exception) -> str:
 
 class Progress:
     """The console's view of a sweep: trials done, running and failed, each running
-    trial's steps and latest reward (its metrics.jsonl), and the time left."""
+    trial's steps and latest reward (its metrics.jsonl) and, with until_bar, its latest
+    evaluation's verdict (its time_to_bar.jsonl), and the time left."""
 
     def __init__(self, records: list[trial_lib.Record], say: Callable[[str], None]):
         self.records, self.say = records, say
@@ -225,9 +259,10 @@ class Progress:
         self.bad: set[str] = set()
         self.attempts: dict[str, int] = {}
 
-    def finished(self, rec: trial_lib.Record) -> None:
+    def finished(self, rec: trial_lib.Record, result: dict) -> None:
         self.done.add(rec.name)
-        self.say(f"{rec.name}: done")
+        bar = result.get("time_to_bar")
+        self.say(f"{rec.name}: done" + (f" ({table_lib.bar_verdict(bar)})" if bar else ""))
 
     def failed(self, rec: trial_lib.Record, reason: str) -> None:
         self.bad.add(rec.name)
@@ -258,6 +293,8 @@ class Progress:
                     else "evaluating")
             reward = row.get("Environment/Cumulative Reward")
             extra = f", reward {reward:.2f}" if isinstance(reward, (int, float)) else ""
+            if r.until_bar is not None and (last := ttb.latest(r.run_dir)) is not None:
+                extra += f", {ttb.verdict(last)}"
             tries = f", attempt {states[r.name]['attempt']}" if states[r.name]["attempt"] > 1 else ""
             lines.append(f"  {r.name}: {what}{extra}{tries}")
         self.say("\n".join(lines))
@@ -311,11 +348,14 @@ def _duration(seconds: float) -> str:
 
 def table(plan: sweep_file.Plan, results: dict, failed: dict) -> dict:
     """table.json: per variant, per evaluation, each headline number's mean and spread
-    over the seeds and every seed's value (None for a trial that did not finish)."""
+    over the seeds and every seed's value (None for a trial that did not finish); with
+    until_bar, per variant its time to the bar (:func:`table.summarize_time_to_bar`)."""
     s = plan.sweep
     out = {"sweep": plan.name, "steps": s.steps, "seeds": len(s.seeds),
            "seed_ids": list(s.seeds),
            "evals": {ev.label: ev.options() for ev in s.evals}, "variants": {}}
+    if s.until_bar is not None:
+        out["until_bar"] = s.until_bar.model_dump()
     for v in plan.variants:
         trials = [t for t in plan.trials if t.variant is v]
         entry = {"spec": v.base, "set": v.values, "trials": [t.name for t in trials],
@@ -324,6 +364,9 @@ def table(plan: sweep_file.Plan, results: dict, failed: dict) -> dict:
             rows = [table_lib.headline(results[t.name]["evals"][ev.label])
                     if t.name in results else None for t in trials]
             entry["evals"][ev.label] = table_lib.summarize_rows(rows)
+        if s.until_bar is not None:
+            entry["time_to_bar"] = table_lib.summarize_time_to_bar(
+                [results[t.name]["time_to_bar"] if t.name in results else None for t in trials])
         out["variants"][v.name] = entry
     out["failed"] = sorted(failed)
     return out
@@ -365,14 +408,26 @@ def cli(args) -> int:
 
 def _dry_run(plan: sweep_file.Plan, storage: Path, runs: Path | None) -> int:
     runs = runs or storage / "trials"
-    check_runs(plan, runs)
+    recs = records(plan, storage.resolve(), runs.resolve())
+    check_runs(plan, recs)
     print(f"{plan.path}: ok: {len(plan.trials)} trials of {plan.sweep.steps:,} steps "
           f"into {runs}")
-    for t in plan.trials:
+    for t, rec in zip(plan.trials, recs, strict=True):
         values = ", ".join(f"{k}={v}" for k, v in t.variant.values.items())
-        state = ("trained" if trial_lib.done_steps(runs / t.name) >= plan.sweep.steps
-                 else "started" if (runs / t.name / "spec.yaml").is_file() else "new")
         print(f"  {t.name}: {t.variant.base}" + (f" ({values})" if values else "")
-              + f", seed {t.seed}: {state}")
+              + f", seed {t.seed}: {_trial_state(rec)}")
     print("  evals: " + "; ".join(ev.label for ev in plan.sweep.evals))
+    if (u := plan.sweep.until_bar) is not None:
+        bars = sorted({rec.until_bar["bar"] for rec in recs})
+        print(f"  until the bar of {', '.join(bars)}: an evaluation every {u.every:,} "
+              f"decisions ({u.episodes} x {u.seconds:g} s)")
     return 0
+
+
+def _trial_state(rec: trial_lib.Record) -> str:
+    """new, started, trained, or (until_bar) where its measurement stands."""
+    run = Path(rec.run_dir)
+    if rec.until_bar is not None and (run / "spec.yaml").is_file():
+        return table_lib.bar_verdict(trial_lib.time_to_bar(rec))
+    return ("trained" if trial_lib.done_steps(run) >= rec.steps
+            else "started" if (run / "spec.yaml").is_file() else "new")

@@ -2,10 +2,12 @@
 
 :func:`headline` picks the compared numbers out of one ``anima eval --json`` result,
 :func:`summarize` gives each one's mean and spread over seeds (keeping every seed's
-value in its place), :func:`head_to_head` is the markdown of a compare table (columns:
+value in its place), :func:`summarize_time_to_bar` the same of an until_bar sweep's
+times to the bar, :func:`head_to_head` is the markdown of a compare table (columns:
 the variants) and :func:`sweep_markdown` the tables of a sweep: one per variant (a
-column per evaluation), then one head-to-head per evaluation; ``benchmarks/results.py
-table`` prints the compare tables of docs/results/ with it.
+column per evaluation; with until_bar, its time to the bar first), then one
+head-to-head per evaluation (and one of the times to the bar);
+``benchmarks/results.py table`` prints the compare tables of docs/results/ with it.
 """
 
 from __future__ import annotations
@@ -36,6 +38,11 @@ TABLE_ROWS = (
     ("step_length_asymmetry", "step-length asymmetry L/R (0: symmetric, 2: opposite signs)", "{:.2f}"),
 )
 OTHER_FORMAT = "{:.3g}"
+# (key, what it is, format) of the time-to-bar rows: each trial's figure where it met its bar
+TIME_TO_BAR_ROWS = (
+    ("step", "decisions to the bar", "{:,.0f}"),
+    ("train_min", "training minutes to the bar", "{:.1f}"),
+)
 
 
 def headline(result: dict) -> dict:
@@ -71,6 +78,48 @@ def summarize_rows(rows: Iterable[dict | None]) -> dict:
     rows = list(rows)
     keys = sorted({k for r in rows if r for k in r})
     return summarize({k: [r.get(k) if r else None for r in rows] for k in keys})
+
+
+def summarize_time_to_bar(runs: list[dict | None]) -> dict:
+    """Each seed's time to the bar (:func:`anima.sweep.trial.time_to_bar`; None: the
+    trial did not finish) and, over the seeds that met it, the mean and spread of the
+    decisions ("step") and the training minutes ("train_min") to it."""
+    met = [r if r is not None and r["met"] else None for r in runs]
+    return {"bar": next((r["bar"] for r in runs if r is not None), None),
+            "met": sum(r is not None for r in met),
+            "finished": sum(r is not None for r in runs),
+            **summarize({"step": [None if r is None else r["step"] for r in met],
+                         "train_min": [None if r is None else r["train_s"] / 60 for r in met]}),
+            "runs": [None if r is None else {k: r[k] for k in ("met", "step", "train_s",
+                                                               "trained_to")} for r in runs]}
+
+
+def bar_verdict(run: dict) -> str:
+    """One trial's time to the bar in words."""
+    if run["trained_to"] is None:
+        return "no evaluation yet"
+    if run["met"]:
+        return (f"met its bar at {run['step']:,} decisions, "
+                f"{run['train_s'] / 60:.1f} min of training")
+    return (f"bar not met by {run['trained_to']:,} decisions, "
+            f"{run['train_s'] / 60:.1f} min of training")
+
+
+def bar_cell(summary: dict, key: str, fmt: str) -> str:
+    """"mean ± std (each seed's)" of a time-to-bar row: a seed that did not meet the bar
+    reads "not met by N" (decisions) or "not met in M" (minutes), one that did not
+    finish "–"; the mean is "–" when no seed met it."""
+    def one(run: dict | None) -> str:
+        if run is None:
+            return "–"
+        if not run["met"]:
+            return (f"not met by {run['trained_to']:,}" if key == "step"
+                    else f"not met in {fmt.format(run['train_s'] / 60)}")
+        return fmt.format(run["step"] if key == "step" else run["train_s"] / 60)
+
+    stat = summary.get(key)
+    mean = "–" if stat is None else f"{fmt.format(stat['mean'])} ± {fmt.format(stat['std'])}"
+    return f"{mean} ({', '.join(one(r) for r in summary['runs'])})"
 
 
 def rows_of(summaries: Iterable[dict]) -> list[tuple[str, str, str]]:
@@ -120,21 +169,50 @@ def variant_markdown(name: str, variant: dict, evals: list[str], steps: int,
              f"{steps:,} decisions, {'seeds' if len(seed_ids) > 1 else 'seed'} {seeds}: mean ± "
              "standard deviation over the seeds "
              "(each seed's value)" + (f"; not finished: {', '.join(variant['missing'])}"
-                                      if variant.get("missing") else ""), "",
-             "| metric | " + " | ".join(evals) + " |", "| --- |" + " ---: |" * len(evals)]
+                                      if variant.get("missing") else ""), ""]
+    if "time_to_bar" in variant:
+        lines += [time_to_bar_markdown(variant["time_to_bar"]), ""]
+    lines += ["| metric | " + " | ".join(evals) + " |", "| --- |" + " ---: |" * len(evals)]
     for key, what, fmt in rows_of(summaries):
         lines.append(f"| {what} | " + " | ".join(cell(s.get(key), fmt) for s in summaries) + " |")
     return "\n".join(lines)
 
 
+def time_to_bar_markdown(summary: dict) -> str:
+    """One variant's time to the bar: its bar, the seeds that met it, and a row per
+    :data:`TIME_TO_BAR_ROWS` (the mean ± std over the seeds that met it)."""
+    lines = [f"| time to the bar ({summary['bar'] or 'not evaluated'}): met by "
+             f"{summary['met']} of {len(summary['runs'])} | mean ± std over those that met it "
+             "(each seed's) |", "| --- | ---: |"]
+    lines += [f"| {what} | {bar_cell(summary, key, fmt)} |" for key, what, fmt in TIME_TO_BAR_ROWS]
+    return "\n".join(lines)
+
+
+def time_to_bar_head_to_head(table: dict) -> str:
+    """The variants' times to the bar side by side (a column per variant)."""
+    names = list(table["variants"])
+    summaries = [table["variants"][n]["time_to_bar"] for n in names]
+    every = table["until_bar"]["every"]
+    lines = [f"| {table['steps']:,} decisions at most, an evaluation every {every:,} | "
+             + " | ".join(names) + " |", "| --- |" + " ---: |" * len(names),
+             "| met the bar (seeds) | " + " | ".join(
+                 f"{s['met']} of {len(s['runs'])}" for s in summaries) + " |"]
+    lines += [f"| {what} | " + " | ".join(bar_cell(s, key, fmt) for s in summaries) + " |"
+              for key, what, fmt in TIME_TO_BAR_ROWS]
+    return "\n".join(lines)
+
+
 def sweep_markdown(table: dict) -> str:
     """The markdown of a sweep's table.json: a table per variant, then (with several
-    variants) a head-to-head per evaluation."""
+    variants) a head-to-head of the times to the bar (with until_bar) and one per
+    evaluation."""
     evals = list(table["evals"])
     out = [f"## Sweep {table['sweep']}", ""]
     for name, variant in table["variants"].items():
         out += [variant_markdown(name, variant, evals, table["steps"], table["seed_ids"]), ""]
     if len(table["variants"]) > 1:
+        if "until_bar" in table:
+            out += ["### time to the bar: head to head", "", time_to_bar_head_to_head(table), ""]
         for e in evals:
             compare = compare_table(table, e)
             out += [f"### {e}: head to head", "",

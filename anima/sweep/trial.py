@@ -4,7 +4,9 @@ when already done.
 :func:`execute` is what a Ray task runs (on any node; every path in its
 :class:`Record` is absolute, on storage every node reaches). It trains in a
 subprocess (``python -m anima.sweep.trial``: :func:`anima.train.train` with the
-sweep's checkpoint cadence), so that a trial is an ordinary run directory —
+sweep's checkpoint cadence; with ``until_bar``, :func:`anima.time_to_bar.measure`,
+which evaluates every N decisions and stops at the first evaluation that meets the
+bar), so that a trial is an ordinary run directory —
 ``anima train SPEC --run-dir RUN --resume`` continues it, the studio plays it —
 and a worker that dies takes only that process with it:
 
@@ -14,8 +16,10 @@ and a worker that dies takes only that process with it:
 - a retried trial waits for the previous attempt's process to let go of the run's
   ``train.lock``, then resumes from the newest checkpoint (``--resume`` semantics:
   the same step count, schedule and random streams);
-- a finished training leaves ``RUN/done`` holding its steps; each evaluation is cached in
-  ``RUN/evals/KEY.json``, keyed by its options and valid for the checkpoint it read.
+- a finished training leaves ``RUN/done`` holding the sweep's steps (an until_bar
+  trial's measurement, in ``RUN/time_to_bar.jsonl``, finished within them: its bar met,
+  or its steps trained); each evaluation is cached in ``RUN/evals/KEY.json``, keyed by
+  its options and valid for the checkpoint it read.
 
 A training process killed by a signal raises :class:`Interrupted` (Ray retries it);
 a user mistake or a crash raises :class:`Failed` with the log's last line.
@@ -70,12 +74,16 @@ class Record:
     checkpoint_seconds: float
     report_steps: int
     backend: str | None = None
+    # with until_bar: {"bar": name, "bar_spec": the spec file the bar reads, "every",
+    # "episodes", "seconds"} (anima.time_to_bar.Trial's, its steps the sweep's)
+    until_bar: dict | None = None
 
 
 # -- what a finished trial has on disk ---------------------------------------
 
 def done_steps(run_dir: Path) -> int:
-    """The steps a trial was trained to, from its ``done`` marker (0: none)."""
+    """The steps a trial finished, from its ``done`` marker (0: none): a plain trial
+    trained to them; an until_bar trial's measurement finished within them."""
     try:
         text = (Path(run_dir) / DONE).read_text().strip()
     except OSError:
@@ -108,7 +116,8 @@ def cached_eval(run_dir: Path, options: dict) -> dict | None:
 
 
 def finished(rec: Record) -> dict | None:
-    """Every evaluation's result, if the trial is trained and each is cached; else None."""
+    """The trial's result (:func:`execute`'s), if it is trained and each evaluation is
+    cached; else None."""
     if done_steps(Path(rec.run_dir)) < rec.steps:
         return None
     results = {}
@@ -116,13 +125,60 @@ def finished(rec: Record) -> dict | None:
         if (res := cached_eval(Path(rec.run_dir), options)) is None:
             return None
         results[label] = res
-    return {"name": rec.name, "evals": results}
+    return _result(rec, results)
+
+
+def measurement(rec: Record):
+    """The :class:`anima.time_to_bar.Trial` an until_bar trial measures."""
+    return _measurement(rec.until_bar, rec.spec_file, rec.seed, rec.steps)
+
+
+def time_to_bar(rec: Record) -> dict:
+    """An until_bar trial's time to its bar, from its log: met?, the decisions and the
+    training seconds there (else the decisions trained and their seconds), the bar and
+    the figure measured."""
+    from anima import time_to_bar as ttb
+
+    out = ttb.report(ttb.peek_log(Path(rec.run_dir) / ttb.LOG), measurement(rec))
+    return {k: out[k] for k in ("met", "step", "train_s", "trained_to", "bar", "measured",
+                                "evaluations", "eval_s")}
+
+
+def check_run(rec: Record) -> None:
+    """The trial's run directory and the kind of training it is for: an until_bar trial's
+    holds nothing yet or a measurement of its settings, a plain trial's no measurement;
+    UsageError (one line) otherwise."""
+    from anima import time_to_bar as ttb
+    from anima.errors import UsageError
+
+    run = Path(rec.run_dir)
+    if rec.until_bar is not None:
+        ttb.check_log(run, measurement(rec))
+    elif (run / ttb.LOG).exists():
+        raise UsageError(f"{run} holds a measurement of its time to the bar ({ttb.LOG}): "
+                         "add the sweep's until_bar, or use another --runs")
+
+
+def _measurement(until_bar: dict, spec_file: str, seed: int, steps: int):
+    from anima import time_to_bar as ttb
+
+    return ttb.Trial(until_bar["bar"], Path(spec_file), seed, until_bar["every"], steps, {},
+                     until_bar["episodes"], until_bar["seconds"], Path(until_bar["bar_spec"]))
+
+
+def _result(rec: Record, evals: dict) -> dict:
+    """{"name", "evals"} and, for an until_bar trial, its "time_to_bar"."""
+    out = {"name": rec.name, "evals": evals}
+    if rec.until_bar is not None:
+        out["time_to_bar"] = time_to_bar(rec)
+    return out
 
 
 # -- the task ------------------------------------------------------------------
 
 def execute(rec: Record) -> dict:
-    """Train (or resume, or skip) and evaluate one trial; returns {"name", "evals"}."""
+    """Train (or resume, or skip) and evaluate one trial; returns {"name", "evals"} and,
+    with until_bar, "time_to_bar" (:func:`time_to_bar`)."""
     run = Path(rec.run_dir)
     attempt = _attempt(rec)
     if done_steps(run) < rec.steps:
@@ -142,7 +198,7 @@ def execute(rec: Record) -> dict:
             raise Failed(f"{rec.name}: eval {label!r} left no result: {_last_line(rec.log)}")
         results[label] = res
     _set_state(rec, "done", attempt)
-    return {"name": rec.name, "evals": results}
+    return _result(rec, results)
 
 
 def _train(rec: Record) -> None:
@@ -152,6 +208,8 @@ def _train(rec: Record) -> None:
             "--report-steps", str(rec.report_steps)]
     if rec.backend:
         argv += ["--backend", rec.backend]
+    if rec.until_bar is not None:
+        argv += ["--until-bar", json.dumps(rec.until_bar)]
     if (Path(rec.run_dir) / "spec.yaml").is_file():
         argv.append("--resume")
     _run_process(rec, "train", argv)
@@ -295,8 +353,9 @@ def evaluate_all(run_dir: Path, todo: list[dict]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m anima.sweep.trial train SPEC RUN_DIR --steps N --seed S [...]``: train
-    one trial (:func:`anima.train.train`, checkpointing every ``--checkpoint-steps``);
-    ``python -m anima.sweep.trial eval RUN_DIR OPTIONS_JSON``: evaluate it."""
+    one trial (:func:`anima.train.train`, checkpointing every ``--checkpoint-steps``;
+    with ``--until-bar JSON``, :func:`anima.time_to_bar.measure`, which resumes a run
+    by itself); ``python -m anima.sweep.trial eval RUN_DIR OPTIONS_JSON``: evaluate it."""
     p = argparse.ArgumentParser(prog="python -m anima.sweep.trial")
     sub = p.add_subparsers(dest="what", required=True)
     t = sub.add_parser("train")
@@ -309,6 +368,8 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--report-steps", type=int, required=True)
     t.add_argument("--backend", choices=("cpu", "mjx"), default=None)
     t.add_argument("--resume", action="store_true")
+    t.add_argument("--until-bar", default=None, metavar="JSON",
+                   help="measure the time to the bar (Record.until_bar) instead")
     e = sub.add_parser("eval")
     e.add_argument("run_dir")
     e.add_argument("options", help="a JSON list of evaluations' options")
@@ -324,6 +385,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.what == "eval":
             evaluate_all(Path(args.run_dir), json.loads(args.options))
             return 0
+        if args.until_bar is not None:
+            return _measure(args)
         from anima.train import train
 
         spec = spec_lib.load(Path(args.spec))
@@ -338,6 +401,22 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     return 128 + int(out["signal"]) if out["signal"] is not None else 0
+
+
+def _measure(args) -> int:
+    """The training process of an until_bar trial: 0 once measured, 128 + SIGINT if
+    stopped (at a checkpoint: a retry resumes it)."""
+    from anima import time_to_bar as ttb
+
+    trial = _measurement(json.loads(args.until_bar), args.spec, args.seed, args.steps)
+    try:
+        out = ttb.measure(trial, Path(args.run_dir), report_steps=args.report_steps,
+                          checkpoint_steps=args.checkpoint_steps,
+                          checkpoint_seconds=args.checkpoint_seconds, backend=args.backend)
+    except KeyboardInterrupt:
+        return 128 + signal.SIGINT
+    print(ttb.report_line(out), flush=True)
+    return 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,25 @@
+# docs/benchmarks.md, "Time to skill": which learner settings meet velocity-run's bar
+# (every held speed 0..3 m/s within 0.4 m/s MAE, falls <= 1/3) in the least training
+# time. Each trial trains for at most 10M decisions (its learning rate decays over
+# them) and is evaluated every 500k decisions (16 held speeds x 10 s); it stops at the
+# first evaluation that meets the bar. The table gives, per variant, the decisions and
+# the training minutes to the bar over three seeds. Not run yet (hours on 2 cores).
+#   anima sweep benchmarks/sweeps/time-to-bar.yaml
+spec: ../../presets/velocity-run.yaml
+seeds: 3
+steps: 10000000
+until_bar: {every: 500000}
+evals:
+  - {sweep: CoMVelX}
+variants:
+  # today's settings: fast (2x256, 64 x 32, minibatch 256, 4 epochs, lr 1e-3, kl_target 0.01)
+  - {name: fast, training.preset: fast}
+  # a larger step: the adaptive learning rate's target KL doubled (it settles near 6e-5
+  # at 0.01, docs/training.md)
+  - {name: kl-0.02, training.kl_target: 0.02}
+  # half the learner's time per iteration: 2 passes over each rollout, not 4
+  - {name: epochs-2, training.epochs: 2}
+  # twice the characters (128 x 32 = 4,096 decisions an iteration, 8 minibatches of 512)
+  - {name: envs-128, training.envs: 128, training.batch_size: 512}
+  # a smaller net: 2x128, a cheaper update per decision
+  - {name: hidden-128, training.hidden: [128, 128]}
