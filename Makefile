@@ -74,14 +74,22 @@ demo: install
 	fi
 	$(BIN)/anima studio --workspace $(DEMO_WS)
 
+# Two passes: the tests that time nothing, TEST_WORKERS at a time (pytest-xdist; a
+# file's tests stay together, so its fixtures are built once), then the ``alone`` ones
+# (the studio's and the browser's, which time frame streams and answers) one at a time.
+TEST_WORKERS ?= 2
+PARALLEL := -n $(TEST_WORKERS) --dist loadfile
+
 test: install
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(PARALLEL) -m "not alone"
+	$(BIN)/python -m pytest -m alone
 	npm --prefix $(WEB) test
 
 # The tests not marked slow (no training, MJX compilation, browser or subprocess): about
 # ten minutes on 2 cores; `make test` runs them all.
 test-fast: install
-	$(BIN)/python -m pytest -m "not slow"
+	$(BIN)/python -m pytest $(PARALLEL) -m "not slow and not alone"
+	$(BIN)/python -m pytest -m "not slow and alone"
 	npm --prefix $(WEB) test
 
 bench: install

@@ -2,7 +2,8 @@
 
 They drive a real ``anima studio`` subprocess with Chromium, so ``pytest -m "not slow"``
 (``make test-fast``) leaves them out; other slow tests carry ``@pytest.mark.slow``
-themselves.
+themselves. The end-to-end tests and the studio's (they time frame streams and answers)
+are also ``alone``: ``make test`` runs the others two at a time, then these one at a time.
 """
 
 import contextlib
@@ -21,22 +22,35 @@ MJX_CACHE = Path(__file__).parent.parent / ".pytest_cache" / "jax-mjx"
 # training's fixed cost is mostly compilation (a tiny run from the command line: 85 s
 # cold, 43 s warm on a busy 2-core machine). Fresh each session, so a run here costs
 # what it costs on CI; modules that keep their own cache switch to it and back.
-SESSION_CACHE = Path(tempfile.mkdtemp(prefix="anima-tests-jax-"))
+# pytest-xdist's workers inherit it from the process that starts them (``make test``'s
+# first pass): one cache for them all, removed by that process at the end.
+SESSION_CACHE_VAR = "ANIMA_TESTS_JAX_CACHE"
+OWNS_SESSION_CACHE = SESSION_CACHE_VAR not in os.environ
+if OWNS_SESSION_CACHE:
+    os.environ[SESSION_CACHE_VAR] = tempfile.mkdtemp(prefix="anima-tests-jax-")
+SESSION_CACHE = Path(os.environ[SESSION_CACHE_VAR])
 SESSION_MIN_COMPILE_S = 1.0
 os.environ["JAX_COMPILATION_CACHE_DIR"] = str(SESSION_CACHE)
 os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = str(SESSION_MIN_COMPILE_S)
 
 
 def pytest_sessionfinish(session, exitstatus):
-    shutil.rmtree(SESSION_CACHE, ignore_errors=True)
+    if OWNS_SESSION_CACHE:
+        shutil.rmtree(SESSION_CACHE, ignore_errors=True)
 
 E2E = Path(__file__).parent / "e2e"
+# Tests that time the studio's frame streams or its answers: ``alone``, so that ``make
+# test`` runs them after the others, one at a time, with no other test taking the cores.
+TIMED_MODULES = ("test_studio", "test_play_pool")
 
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        if E2E in Path(str(item.fspath)).parents:
+        path = Path(str(item.fspath))
+        if E2E in path.parents:
             item.add_marker(pytest.mark.slow)
+        if E2E in path.parents or path.stem.startswith(TIMED_MODULES):
+            item.add_marker(pytest.mark.alone)
 
 
 @pytest.fixture(autouse=True, scope="module")
