@@ -243,6 +243,9 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
     if (why := problem(trial.name, spec)) is not None:
         raise UsageError(f"{trial.name!r} {why}")
     backend = backend or spec.physics.backend
+    cadence = (runner.REPORT_STEPS if report_steps is None else report_steps,
+               runner.CHECKPOINT_STEPS if checkpoint_steps is None else checkpoint_steps,
+               runner.CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds)
     resume = (run_dir / "spec.yaml").is_file()
     clock = Clock()
     clock.start()
@@ -275,38 +278,40 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
             while True:
                 if run.step not in done and (run.step >= run.total or (
                         run.step > 0 and run.step >= _next_point(evals, trial.every))):
-                    clock.stop()
-                    t0 = time.perf_counter()
-                    result = evaluate_checkpoint(run_dir, trial, spec)
-                    bar, measured, ok = judge(trial.name, result, bar_spec)
-                    if ok is None:
-                        raise UsageError(f"{trial.name}: has no bar to meet ({bar}): "
-                                         "docs/results.md judges it by eye")
-                    rec = {"event": "eval", "step": run.step, "train_s": clock.read(),
-                           "eval_s": time.perf_counter() - t0, "ok": bool(ok), "bar": bar,
-                           "measured": measured, "result": result}
+                    rec = _evaluate_at(run.step, run_dir, trial, spec, bar_spec, clock)
                     append(log, rec)
                     evals.append(rec)
                     done.add(run.step)
                     last_eval["line"] = verdict(rec)
                     progress(f"time_to_bar: {last_eval['line']} (evaluated in "
                              f"{rec['eval_s']:.0f} s; {rec['train_s'] / 60:.1f} min of training)")
-                    clock.start()
-                    if ok:
+                    if rec["ok"]:
                         break
                 if run.step >= run.total:
                     break
-                out = run.loop(min(_next_point(evals, trial.every), run.total),
-                               runner.REPORT_STEPS if report_steps is None else report_steps,
-                               runner.CHECKPOINT_STEPS if checkpoint_steps is None
-                               else checkpoint_steps,
-                               runner.CHECKPOINT_SECONDS if checkpoint_seconds is None
-                               else checkpoint_seconds)
+                out = run.loop(min(_next_point(evals, trial.every), run.total), *cadence)
                 if out["signal"] is not None:
                     raise KeyboardInterrupt  # checkpointed: the same call resumes
         finally:
             run.close()
     return report(read_log(log), trial)
+
+
+def _evaluate_at(step: int, run_dir: Path, trial: Trial, spec, bar_spec, clock: Clock) -> dict:
+    """The "eval" record of the checkpoint at ``step``: evaluated and judged with the
+    training clock stopped."""
+    clock.stop()
+    t0 = time.perf_counter()
+    result = evaluate_checkpoint(run_dir, trial, spec)
+    bar, measured, ok = judge(trial.name, result, bar_spec)
+    if ok is None:
+        raise UsageError(f"{trial.name}: has no bar to meet ({bar}): "
+                         "docs/results.md judges it by eye")
+    rec = {"event": "eval", "step": step, "train_s": clock.read(),
+           "eval_s": time.perf_counter() - t0, "ok": bool(ok), "bar": bar,
+           "measured": measured, "result": result}
+    clock.start()
+    return rec
 
 
 def finished(report: dict) -> bool:
