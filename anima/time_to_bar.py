@@ -250,22 +250,12 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
     clock = Clock()
     clock.start()
     last_eval = {"line": "no evaluation yet"}
-
-    def show(line: str) -> None:  # the runner's lines, with the latest verdict
-        if line.startswith("stopped (stop_at)"):
-            return  # an evaluation point, not an interruption
-        progress(f"{line}  | {last_eval['line']}" if line.startswith("step ") else line)
-
-    class Timed(runner.Run):
-        def save(self) -> None:  # each checkpoint notes the training clock it counts
-            super().save()
-            append(log, {"event": "checkpoint", "step": self.step, "train_s": clock.read()})
-
     with rundir.held(run_dir, resume), runner.disk_full_stops(run_dir):
         start = rundir.start(run_dir, spec, backend, resume, steps=trial.max_steps,
                              envs=None, seed=trial.seed, note=runner.note)
         clock.base = _clock_at(records, start.step, log)
-        run = Timed(spec, run_dir, start, backend, runner.KEEP, show, resumed=resume)
+        run = _timed_run(log, clock)(spec, run_dir, start, backend, runner.KEEP,
+                                     _with_verdict(progress, last_eval), resumed=resume)
         # logged once the run has its spec.yaml: a process killed before that leaves the
         # folder as a fresh run finds it
         append(log, {"event": "start", "step": start.step, "time": time.time(),
@@ -295,6 +285,26 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
         finally:
             run.close()
     return report(read_log(log), trial)
+
+
+def _with_verdict(progress: Callable[[str], None], last_eval: dict) -> Callable[[str], None]:
+    """The runner's progress lines, each report followed by the latest verdict."""
+    def show(line: str) -> None:
+        if line.startswith("stopped (stop_at)"):
+            return  # an evaluation point, not an interruption
+        progress(f"{line}  | {last_eval['line']}" if line.startswith("step ") else line)
+    return show
+
+
+def _timed_run(log: Path, clock: Clock):
+    """The runner's Run, each checkpoint noting in the log the training clock it counts."""
+    from anima.train import runner
+
+    class Timed(runner.Run):
+        def save(self) -> None:
+            super().save()
+            append(log, {"event": "checkpoint", "step": self.step, "train_s": clock.read()})
+    return Timed
 
 
 def _evaluate_at(step: int, run_dir: Path, trial: Trial, spec, bar_spec, clock: Clock) -> dict:
