@@ -221,8 +221,9 @@ class DeviceCollector:
         self.devices = Devices(nsim)
         self.device_env = DeviceEnv(self.tables, nsim, tab,
                                     self.devices.mesh if self.devices.count > 1 else None)
-        self._carry_shardings = self.devices.split(jax.eval_shape(self.device_env.init, seed))
-        self.carry = jax.jit(self.device_env.init, out_shardings=self._carry_shardings)(seed)
+        carry = jax.jit(self.device_env.init)(seed)  # traced once: its shapes give the layout
+        self._carry_shardings = self.devices.split(carry)
+        self.carry = jax.device_put(carry, self._carry_shardings)
         self.diverged_resets = 0
         self._collect = None
 
