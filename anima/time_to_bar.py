@@ -254,8 +254,9 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
         start = rundir.start(run_dir, spec, backend, resume, steps=trial.max_steps,
                              envs=None, seed=trial.seed, note=runner.note)
         clock.base = _clock_at(records, start.step, log)
-        run = _timed_run(log, clock)(spec, run_dir, start, backend, runner.KEEP,
-                                     _with_verdict(progress, last_eval), resumed=resume)
+        run = _timed_run(runner.Run, log, clock)(spec, run_dir, start, backend, runner.KEEP,
+                                                 _with_verdict(progress, last_eval),
+                                                 resumed=resume)
         # logged once the run has its spec.yaml: a process killed before that leaves the
         # folder as a fresh run finds it
         append(log, {"event": "start", "step": start.step, "time": time.time(),
@@ -296,11 +297,10 @@ def _with_verdict(progress: Callable[[str], None], last_eval: dict) -> Callable[
     return show
 
 
-def _timed_run(log: Path, clock: Clock):
-    """The runner's Run, each checkpoint noting in the log the training clock it counts."""
-    from anima.train import runner
-
-    class Timed(runner.Run):
+def _timed_run(run_class, log: Path, clock: Clock):
+    """``run_class`` (the runner's Run), each checkpoint noting in the log the training
+    clock it counts."""
+    class Timed(run_class):
         def save(self) -> None:
             super().save()
             append(log, {"event": "checkpoint", "step": self.step, "train_s": clock.read()})
