@@ -1,5 +1,6 @@
-"""Run directories for the tests: untrained policies (eval, play, export, render), and
-reading a trained run's report rows (resume tests)."""
+"""Run directories for the tests: untrained policies (eval, play, export, render),
+reading a trained run's report rows (resume tests), and MJX trainings that share their
+compiled code."""
 
 import json
 from pathlib import Path
@@ -10,6 +11,7 @@ import numpy as np
 
 from anima import policy as policy_lib
 from anima import spec as spec_lib
+from anima import train
 from anima.ppo import networks
 
 ITEMS = """
@@ -52,3 +54,14 @@ def deterministic(row: dict) -> dict:
     return {k: v for k, v in row.items()
             if not (k.startswith("Perf/") or k in ("wall_time", "elapsed_s"))}
 
+
+
+def train_as_a_fresh_process(spec, run_dir, **kwargs):
+    """``train.train`` after clearing JAX's trace caches, so that it lowers its functions
+    as a fresh process does. JAX's persistent compilation cache keys compiled code by the
+    lowered module, and the module numbers its private functions by what the process
+    traced before (jax-ml/jax#38828): without the clearing, a second MJX training of the
+    same spec and sizes in one process misses the cache and compiles its rollout again
+    (over a minute on 2 cores)."""
+    jax.clear_caches()
+    return train.train(spec, run_dir, **kwargs)

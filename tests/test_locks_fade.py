@@ -19,7 +19,7 @@ from anima.physics.model import LOCK_SOLIMP, build, lock_equalities, lock_solimp
 from anima.train.fade import STRENGTH_KEY, Fade
 from anima.train.tally import EpisodeSums
 
-from _runs import deterministic, metrics_rows
+from _runs import deterministic, metrics_rows, train_as_a_fresh_process
 
 WALKER = characters.get("walker")
 ROOT = Path(__file__).parent.parent
@@ -333,11 +333,11 @@ def test_a_fading_run_on_mjx_fades_and_resumes_exactly(tmp_path):
     quiet = dict(backend="mjx", report_steps=64, checkpoint_steps=10_000,
                  progress=lambda line: None)
     whole, cut = tmp_path / "whole", tmp_path / "cut"
-    train.train(spec, whole, steps=256, **quiet)
+    train_as_a_fresh_process(spec, whole, steps=256, **quiet)
     rows = metrics_rows(whole)
     assert [r[STRENGTH_KEY] for r in rows] == [1.0, 1.0, 0.5, 0.0]
-    train.train(spec, cut, steps=256, stop_at=128, **quiet)
-    train.train(spec, cut, resume=True, **quiet)
+    train_as_a_fresh_process(spec, cut, steps=256, stop_at=128, **quiet)
+    train_as_a_fresh_process(spec, cut, resume=True, **quiet)
     for x, y in zip(jax.tree.leaves(policy.load(whole).params),
                     jax.tree.leaves(policy.load(cut).params), strict=True):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))

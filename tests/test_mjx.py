@@ -21,6 +21,8 @@ from anima.cli import main
 from anima.env import Env, hold_pose_action
 from anima.physics import mjx as mjx_lib
 
+from _runs import train_as_a_fresh_process
+
 ROOT = Path(__file__).parent.parent
 
 pytestmark = [
@@ -177,12 +179,12 @@ def test_training_on_mjx_reduces_the_tracking_error(tmp_path):
     its policy, evaluated deterministically on the CPU backend, tracks better than
     the untrained one. (The CPU test trains 150k decisions to halve the error; MJX on
     the CPU is about 4x slower per decision, so this asks for less.)"""
-    from anima import policy, train
+    from anima import policy
 
     spec = spec_lib.from_dict(_reach_small())
     run = tmp_path / "run"
     steps = ITERATIONS * 64 * 16
-    out = train.train(spec, run, steps=steps, backend="mjx", report_steps=steps // 4,
+    out = train_as_a_fresh_process(spec, run, steps=steps, backend="mjx", report_steps=steps // 4,
                       progress=lambda line: None)
     assert out["step"] == steps and not out["stopped"]
     rows = [json.loads(ln) for ln in (run / "metrics.jsonl").read_text().splitlines()]
@@ -209,10 +211,10 @@ def test_interrupted_and_resumed_mjx_run_equals_an_uninterrupted_one(tmp_path):
     spec = spec_lib.from_dict(_reach_small())
     steps = 4 * 64 * 16
     quiet = dict(backend="mjx", report_steps=steps // 4, progress=lambda line: None)
-    train.train(spec, tmp_path / "a", steps=steps, **quiet)
-    out = train.train(spec, tmp_path / "b", steps=steps, stop_at=steps // 2, **quiet)
+    train_as_a_fresh_process(spec, tmp_path / "a", steps=steps, **quiet)
+    out = train_as_a_fresh_process(spec, tmp_path / "b", steps=steps, stop_at=steps // 2, **quiet)
     assert out["stopped"] and out["step"] == steps // 2
-    out = train.train(spec, tmp_path / "b", steps=steps, resume=True, **quiet)
+    out = train_as_a_fresh_process(spec, tmp_path / "b", steps=steps, resume=True, **quiet)
     assert out["step"] == steps and not out["stopped"]
     for x, y in zip(jax.tree.leaves(policy.load(tmp_path / "a").params),
                     jax.tree.leaves(policy.load(tmp_path / "b").params)):
