@@ -31,6 +31,15 @@ pytestmark = [
     pytest.mark.skipif(mjx_lib.import_error() is not None, reason=str(mjx_lib.import_error())),
 ]
 
+
+@pytest.fixture(autouse=True)
+def lowered_as_in_a_fresh_process():
+    """Each test starts from cleared trace caches, so a test that builds what an earlier one
+    compiled (STAND's step at 4 characters, the reaching task's rollout) finds it in the
+    persistent cache (why: ``_runs.train_as_a_fresh_process``)."""
+    jax.clear_caches()
+
+
 # Standing on PD alone, with one lock of each kind MuJoCo builds: the pelvis's
 # translation (connect), the chest's rotation (a weld to a phantom) and, under
 # it, the head's (its joints frozen: joint equalities). The feet touch the ground.
