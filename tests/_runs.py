@@ -55,7 +55,6 @@ def deterministic(row: dict) -> dict:
             if not (k.startswith("Perf/") or k in ("wall_time", "elapsed_s"))}
 
 
-
 def train_as_a_fresh_process(spec, run_dir, **kwargs):
     """``train.train`` after clearing JAX's trace caches, so that it lowers its functions
     as a fresh process does. JAX's persistent compilation cache keys compiled code by the

@@ -193,8 +193,8 @@ def test_training_on_mjx_reduces_the_tracking_error(tmp_path):
     spec = spec_lib.from_dict(_reach_small())
     run = tmp_path / "run"
     steps = ITERATIONS * 64 * 16
-    out = train_as_a_fresh_process(spec, run, steps=steps, backend="mjx", report_steps=steps // 4,
-                      progress=lambda line: None)
+    out = train_as_a_fresh_process(spec, run, steps=steps, backend="mjx",
+                                   report_steps=steps // 4, progress=lambda line: None)
     assert out["step"] == steps and not out["stopped"]
     rows = [json.loads(ln) for ln in (run / "metrics.jsonl").read_text().splitlines()]
     assert len(rows) == 4 and all(r["backend"] == "mjx" for r in rows)
