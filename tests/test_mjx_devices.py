@@ -20,9 +20,10 @@ import jax
 import numpy as np
 import pytest
 
-from anima import policy
+from anima import evaluate, policy
 from anima.errors import UsageError
 from anima.physics import mjx as mjx_lib
+from anima.ppo import networks
 from anima.train.device import Devices
 
 pytestmark = pytest.mark.skipif(mjx_lib.import_error() is not None,
@@ -56,8 +57,9 @@ def _train(run: Path, devices: int) -> dict:
 
 @pytest.mark.slow
 def test_two_devices_train_as_one_within_float_tolerance(tmp_path):
-    """The same seed on one device and split over two: the same reports and parameters
-    after two iterations, to float32 rounding (the devices sum in another order)."""
+    """The same seed on one device and split over two: after two iterations, the same
+    reports, parameters and actions, to float32 rounding (the devices sum in another
+    order; :func:`_carries_signal` says which weights that rounding moves more)."""
     one, two = _train(tmp_path / "one", 1), _train(tmp_path / "two", 2)
     assert (one["devices"], two["devices"]) == (1, 2)
     assert one["step"] == two["step"] == DECISIONS
@@ -67,11 +69,42 @@ def test_two_devices_train_as_one_within_float_tolerance(tmp_path):
     for a, b in zip(rows["one"], rows["two"]):
         for key in COMPARED:  # None: no episode ended yet, in either
             assert a[key] == (None if b[key] is None else pytest.approx(b[key], rel=1e-3, abs=1e-5)), key
-    p1, p2 = (jax.tree.leaves(policy.load(tmp_path / k).params) for k in ("one", "two"))
-    worst = max(float(np.max(np.abs(np.asarray(x) - np.asarray(y)))) for x, y in zip(p1, p2))
+    one_policy, two_policy = (policy.load(tmp_path / k) for k in ("one", "two"))
+    signal = _carries_signal(one_policy.normalizer)
+    worst = max(_largest_difference(one_policy.params, two_policy.params, signal).values())
     print(f"\nlargest parameter difference, one device against two: {worst:.2e}")
-    assert worst < 1e-4
+    assert worst < 1e-5
+    env = evaluate.make_env(one_policy, 8)
+    obs = env.reset()
+    for _ in range(20):
+        actions = one_policy.act(obs)
+        np.testing.assert_allclose(two_policy.act(obs), actions, rtol=0, atol=1e-5)
+        obs, *_ = env.step(actions)
 
+
+def _carries_signal(normalizer) -> np.ndarray:
+    """Per observation: whether it varied over the run beyond float32 rounding (std above
+    1e-6). One that is zero in exact arithmetic is rounding noise, which differs with the
+    order of the devices' sums; normalization scales that noise up, and Adam makes of
+    its gradient a step of full size, so the first-layer weights it feeds differ by up to
+    a learning-rate step between the runs while acting on an input of about zero."""
+    prior = networks.normalizer_init(normalizer.mean.shape[0])
+    var, count = np.asarray(normalizer.var, np.float64), float(normalizer.count)
+    seen = (var * count - float(prior.var[0]) * float(prior.count)) / (count - float(prior.count))
+    return seen > 1e-12
+
+
+def _largest_difference(params, other, signal) -> dict:
+    """Per parameter: the largest difference, over the first layers' weights of the
+    observations that carry signal and over every other parameter whole."""
+    out = {}
+    for (path, a), b in zip(jax.tree_util.tree_flatten_with_path(params)[0], jax.tree.leaves(other)):
+        name = jax.tree_util.keystr(path)
+        a, b = np.asarray(a), np.asarray(b)
+        if name.endswith("['Dense_0']['kernel']"):
+            a, b = a[signal], b[signal]
+        out[name] = float(np.max(np.abs(a - b)))
+    return out
 
 def test_characters_must_split_evenly_over_the_devices():
     class Dev:

@@ -159,7 +159,8 @@ def test_killed_five_times_at_random_moments_the_run_still_completes(tmp_path):
     last = Child(tmp_path, len(KILLS) + 1, spec_file, run)
     assert last.proc.wait(timeout=600) == 0, last.err.read_text()
     errs = [(tmp_path / f"err{n}.txt").read_text() for n in range(1, len(KILLS) + 2)]
-    assert not any("Traceback" in err for err in errs)
+    tracebacks = [f"err{n}.txt:\n{err}" for n, err in enumerate(errs, 1) if "Traceback" in err]
+    assert not tracebacks, tracebacks[0]
     assert "no valid checkpoint: starting" in errs[1]  # the run killed before its first
     assert checkpoint.list_steps(run / "checkpoints")[-1] == TOTAL
     assert policy.load(run).step == TOTAL
