@@ -357,6 +357,21 @@ def test_the_event_file_holds_what_tensorboardX_wrote(tmp_path):
     assert essence(_events(mine))[0][1][2] == "Environment/Cumulative_Reward"
 
 
+def test_a_resume_in_the_same_second_keeps_the_earlier_attempts_events(tmp_path, monkeypatch):
+    """Two attempts that start in the same second (a run killed at once and resumed): the
+    second writes a file of its own, and the first's events are all still there."""
+    monkeypatch.setattr(logger.time, "time", lambda: 1234.5)
+    row = {"step": 64, "wall_time": 1234.5, "Perf/steps_per_s": 10.0}
+    for start, resumed in ((0, False), (64, True)):
+        log = logger.Logger(tmp_path, start, resumed, progress=lambda line: None, note=print)
+        log.write({**row, "step": start + 64}, 192)
+        log.close()
+    first, second = sorted(tmp_path.glob("events.out.tfevents.*"), key=lambda p: len(p.name))
+    assert second.name == first.name + ".1"
+    assert [e.step for e in _events(first) if e.summary.value] == [64]
+    assert [e.step for e in _events(second) if e.summary.value] == [128]
+
+
 def test_a_failed_atomic_write_keeps_the_old_content_and_no_temporary_file(tmp_path, monkeypatch):
     path = tmp_path / "spec.yaml"
     checkpoint.write_atomic(path, b"old")

@@ -98,7 +98,7 @@ class EventFile:
         from tensorboardX.proto.event_pb2 import Event, SessionLog
         from tensorboardX.record_writer import RecordWriter
 
-        self.path = run_dir / f"events.out.tfevents.{int(time.time())}.{socket.gethostname()}"
+        self.path = new_event_path(run_dir)
         self.records = RecordWriter(str(self.path))
         self.add(Event(wall_time=time.time(), file_version="brain.Event:2"))
         if purge_step is not None:
@@ -120,6 +120,19 @@ class EventFile:
 
     def close(self) -> None:
         self.records.close()
+
+
+def new_event_path(run_dir: Path) -> Path:
+    """``events.out.tfevents.SECONDS.HOST`` as TensorBoard's writers name it, with a
+    ``.N`` after it when an earlier attempt started in the same second (its writer opens
+    the file anew, which would empty that attempt's file). The run's lock makes this
+    process its only writer, so a free name stays free."""
+    name = f"events.out.tfevents.{int(time.time())}.{socket.gethostname()}"
+    path, n = run_dir / name, 0
+    while path.exists():
+        n += 1
+        path = run_dir / f"{name}.{n}"
+    return path
 
 
 def keep_reports_until(jsonl: Path, step: int, note: Callable[[str], None]) -> None:
