@@ -4,7 +4,8 @@
 ``anima eval RUN --sweep LABEL`` does (LABEL: the spec's steered scalar,
 :func:`anima.bars.sweep_label`; 16 ten-second episodes) and judges it with the bar of
 docs/results.md (:func:`anima.bars.judge`). It stops at the first evaluation that meets
-the bar, or at M decisions, and reports the decisions and the training wall-clock at
+the bar, or at M decisions (or, given a point to give up at, there: the learning rate
+still decays over M), and reports the decisions and the training wall-clock at
 that evaluation, the evaluations' time apart, and the machine's cores.
 ``benchmarks/time_to_bar.py`` is its command line; an ``anima sweep`` trial with
 ``until_bar`` runs it in place of a plain training (docs/sweeps.md).
@@ -55,12 +56,20 @@ class Trial:
     episodes: int = EPISODES
     seconds: float = SECONDS
     bar_spec: Path | None = None  # the spec the bar reads (a speed bar's range); None: spec_file
+    give_up: int | None = None    # decisions after which an unmet bar ends it; None: max_steps
 
     def settings(self) -> dict:
-        """The settings a resume must match (the log's "start" records hold them)."""
+        """The settings a resume must match (the log's "start" records hold them). Not
+        ``give_up``: it ends the same training earlier, so a measurement that gave up
+        can be continued further."""
         return {"preset": self.name, "seed": self.seed, "every": self.every,
                 "max_steps": self.max_steps, "set": self.sets, "episodes": self.episodes,
                 "seconds": self.seconds}
+
+    @property
+    def last_step(self) -> int:
+        """The decisions it trains at most: ``give_up``, else ``max_steps``."""
+        return self.max_steps if self.give_up is None else min(self.give_up, self.max_steps)
 
 
 # -- the pieces: spec, evaluation, log ------------------------------------------------
@@ -161,7 +170,8 @@ def report(records: list[dict], trial: Trial) -> dict:
     starts = [r for r in records if r["event"] == "start"]
     machines = [dict(t) for t in {tuple(sorted(r["cores"].items())) for r in starts}]
     last = met or (evals[-1] if evals else None)
-    return {**trial.settings(), "met": met is not None,
+    return {**trial.settings(), "give_up": trial.give_up, "last_step": trial.last_step,
+            "met": met is not None,
             "step": None if met is None else met["step"],
             "train_s": None if last is None else last["train_s"],
             "trained_to": None if last is None else last["step"],
@@ -222,7 +232,7 @@ class Clock:
 def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | None = None,
             report_steps: int | None = None, checkpoint_steps: int | None = None,
             checkpoint_seconds: float | None = None, backend: str | None = None) -> dict:
-    """Train and evaluate until the bar is met or ``trial.max_steps``; the report.
+    """Train and evaluate until the bar is met or ``trial.last_step``; the report.
 
     Resumes ``run_dir`` when it holds a run (its spec snapshot). The runner is driven
     directly (:class:`anima.train.runner.Run`): one ``loop`` per evaluation point, each
@@ -265,9 +275,10 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
         done = {r["step"] for r in evals}
         if evals:
             last_eval["line"] = verdict(evals[-1])
+        last = min(trial.last_step, run.total)
         try:
             while True:
-                if run.step not in done and (run.step >= run.total or (
+                if run.step not in done and (run.step >= last or (
                         run.step > 0 and run.step >= _next_point(evals, trial.every))):
                     rec = _evaluate_at(run.step, run_dir, trial, spec, bar_spec, clock)
                     append(log, rec)
@@ -278,9 +289,9 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
                              f"{rec['eval_s']:.0f} s; {rec['train_s'] / 60:.1f} min of training)")
                     if rec["ok"]:
                         break
-                if run.step >= run.total:
+                if run.step >= last:
                     break
-                out = run.loop(min(_next_point(evals, trial.every), run.total), *cadence)
+                out = run.loop(min(_next_point(evals, trial.every), last), *cadence)
                 if out["signal"] is not None:
                     raise KeyboardInterrupt  # checkpointed: the same call resumes
         finally:
@@ -325,8 +336,9 @@ def _evaluate_at(step: int, run_dir: Path, trial: Trial, spec, bar_spec, clock: 
 
 
 def finished(report: dict) -> bool:
-    """Whether a measurement's report is final: its bar met, or its steps trained."""
-    return report["met"] or (report["trained_to"] or 0) >= report["max_steps"]
+    """Whether a measurement's report is final: its bar met, or its steps trained (to
+    where it gives up, if it does)."""
+    return report["met"] or (report["trained_to"] or 0) >= report["last_step"]
 
 
 def check_log(run_dir: Path, trial: Trial) -> None:

@@ -88,6 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="decisions between evaluations (500,000)")
     p.add_argument("--max-steps", type=_positive_int, default=MAX_STEPS,
                    help="decisions at most; the learning rate decays over them (10,000,000)")
+    p.add_argument("--give-up", type=_positive_int, default=None,
+                   help="decisions after which an unmet bar ends the measurement (the "
+                        "learning rate still decays over --max-steps)")
     p.add_argument("--run-dir", default=None,
                    help="run directory (runs/time-to-bar/PRESET-sSEED); resumed if it holds a run")
     p.add_argument("--set", type=parse_set, action="append", default=[], metavar="PATH=VALUE",
@@ -103,12 +106,15 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         from anima.evaluate import SETTLE_S
 
+        if args.give_up is not None and args.give_up > args.max_steps:
+            raise UsageError(f"--give-up: must be at most --max-steps ({args.max_steps:,}); "
+                             f"got {args.give_up:,}")
         if args.seconds <= SETTLE_S:
             raise UsageError(f"--seconds: must be more than {SETTLE_S:g} s (tracking errors "
                              f"count after the first {SETTLE_S:g} s of an episode)")
         name, path = spec_file(args.preset)
         trial = Trial(name, path, args.seed, args.every, args.max_steps, dict(args.set),
-                      args.episodes, args.seconds)
+                      args.episodes, args.seconds, give_up=args.give_up)
         seed = "" if args.seed is None else f"-s{args.seed}"
         run_dir = Path(args.run_dir) if args.run_dir else (
             results.ROOT / "runs" / "time-to-bar" / f"{name}{seed}")

@@ -188,6 +188,16 @@ def test_dry_run_lists_the_trials(tmp_path, capsys):
     assert not (tmp_path / "s").exists()
 
 
+@pytest.mark.parametrize("path", sorted((ROOT / "benchmarks" / "sweeps").glob("*.yaml")),
+                         ids=lambda p: p.stem)
+def test_the_repositorys_sweep_files_are_valid(path, tmp_path, capsys):
+    """docs/results.md and docs/benchmarks.md run these: each one and its specs check."""
+    argv = ["sweep", str(path), "--dry-run", "--storage", str(tmp_path / "s"),
+            "--runs", str(tmp_path / "runs")]
+    assert main(argv) == 0, capsys.readouterr().err
+    assert " ok: " in capsys.readouterr().out
+
+
 # -- the table --------------------------------------------------------------------
 
 def _result(fall, mae, corr=None, speed=1.0):

@@ -52,6 +52,9 @@ BAD = [
     ("spec: reach.yaml\nuntil_bar: {every: 500, bar: gallop}\n",
      "until_bar.bar: 'gallop' has no bar to meet: docs/results.md judges it by eye "
      "(trial reach)"),
+    ("spec: run.yaml\nuntil_bar: {every: 500, give_up: 4096}\n",
+     "until_bar.give_up: must be at most steps (2,048): the trials train no further "
+     "(got 4,096)"),
     ("spec: reach.yaml\nuntil_bar: {every: 500, bar: squat}\n",
      "until_bar.bar: 'squat' judges a sweep of a steered scalar: the spec has none with a "
      "fixed range (trial reach)"),
@@ -66,13 +69,34 @@ def test_a_broken_until_bar_is_one_line_naming_the_field(tmp_path, capsys, text,
     assert err == f"error: {path}: {message}\n"
 
 
+def test_a_trial_that_gave_up_is_trained_until_a_sweep_gives_up_later(tmp_path):
+    """Its log holds evaluations at 512 and 1,024, neither met: trained for a sweep that
+    gives up at 1,024, not for one that goes on to its steps (2,048)."""
+    runs, recs = tmp_path / "runs", {}
+    for give_up in ("give_up: 1024", "episodes: 16"):
+        path = _write(tmp_path, "spec: run.yaml\nsteps: 2048\n"
+                                f"until_bar: {{every: 512, {give_up}}}\n")
+        (recs[give_up],) = runner.prepare(sweep_file.load(path), tmp_path / give_up, runs)
+    rec = recs["give_up: 1024"]
+    Path(rec.run_dir).mkdir(parents=True)
+    log = Path(rec.run_dir) / ttb.LOG
+    ttb.append(log, {"event": "start", "step": 0, "cores": ttb.cores(),
+                     **trial.measurement(rec).settings()})
+    for step in (512, 1024):
+        ttb.append(log, {"event": "eval", "step": step, "train_s": step / 100, "eval_s": 1.0,
+                         "ok": False, "bar": "b", "measured": "m"})
+    assert trial.trained(rec)
+    assert not trial.trained(recs["episodes: 16"])
+
+
 def test_each_trial_measures_its_base_specs_bar(tmp_path, capsys):
     path = _write(tmp_path, "specs: [run.yaml, reach.yaml]\nsteps: 2048\nseeds: 2\n"
                             "until_bar: {every: 512, bar: hands, episodes: 4, seconds: 2}\n")
     plan = sweep_file.load(path)
     recs = runner.prepare(plan, tmp_path / "s")
     assert recs[0].until_bar == {"bar": "hands", "every": 512, "episodes": 4, "seconds": 2.0,
-                                 "bar_spec": str((tmp_path / "s/specs/bars/run.yaml").resolve())}
+                                 "bar_spec": str((tmp_path / "s/specs/bars/run.yaml").resolve()),
+                                 "give_up": None}
     assert [Path(r.until_bar["bar_spec"]).name for r in recs] == \
         ["run.yaml", "run.yaml", "reach.yaml", "reach.yaml"]
     bar_spec = ttb.load_bar_spec(trial.measurement(recs[2]))
@@ -129,7 +153,8 @@ def test_the_table_has_each_trials_time_to_the_bar_and_its_mean_over_those_that_
     results = {name: {"name": name, "evals": {"eval": _result(0.0, 0.5)}, "time_to_bar": t}
                for name, t in times.items()}
     tab = runner.table(plan, results, ["run--quick-s2"])
-    assert tab["until_bar"] == {"every": 1000, "bar": None, "episodes": 16, "seconds": 10.0}
+    assert tab["until_bar"] == {"every": 1000, "bar": None, "episodes": 16, "seconds": 10.0,
+                                "give_up": None}
     slow = tab["variants"]["run--slow"]["time_to_bar"]
     assert (slow["bar"], slow["met"], slow["finished"]) == ("B", 2, 3)
     assert slow["step"] == {"mean": 2000.0, "std": 1000.0, "runs": [1000, None, 3000]}

@@ -126,6 +126,32 @@ def test_an_interrupted_benchmark_resumes_and_trains_as_an_uninterrupted_run(
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
+@pytest.mark.slow
+def test_a_bar_unmet_where_it_gives_up_ends_it_there_and_a_later_one_goes_on(
+        ttb, tmp_path, monkeypatch):
+    """give_up 256 of max_steps 640: evaluated at 128 and 256, unmet, trained no further,
+    on the 640-decision schedule; measured again without giving up, it goes on to 640."""
+    _bar_from(ttb, monkeypatch, None)
+    seen = _evaluations(ttb, monkeypatch)
+    trial, run = _trial(ttb, tmp_path, give_up=256), tmp_path / "run"
+    out = ttb.measure(trial, run, progress=lambda line: None)
+    assert seen == [128, 256]
+    assert not out["met"] and out["trained_to"] == 256 and out["last_step"] == 256
+    assert checkpoint.list_steps(run / "checkpoints")[-1] == 256
+    assert "not met by 256 decisions" in ttb.report_line(out)
+    assert ttb.measure(trial, run, progress=lambda line: None) == out  # finished: nothing more
+    assert seen == [128, 256]
+    whole = tmp_path / "whole"  # the learning rate decays over 640 decisions, not 256
+    train.train(spec_lib.from_dict(TINY), whole, steps=640, seed=0, stop_at=256,
+                progress=lambda line: None)
+    for a, b in zip(jax.tree_util.tree_leaves(policy.load(whole).params),
+                    jax.tree_util.tree_leaves(policy.load(run).params), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    out = ttb.measure(_trial(ttb, tmp_path), run, progress=lambda line: None)
+    assert seen == [128, 256, 384, 512, 640]
+    assert not out["met"] and out["trained_to"] == 640 and out["give_up"] is None
+
+
 def test_report_counts_up_to_the_first_met_evaluation_of_the_current_history(ttb, tmp_path):
     def ev(step, ok, train_s):
         return {"event": "eval", "step": step, "train_s": train_s, "eval_s": 10.0, "ok": ok,
@@ -156,6 +182,8 @@ def test_set_overrides_a_learner_setting(ttb, script, tmp_path):
     (["velocity-run", "--set", "training.no_such_field=1"], "no_such_field"),
     (["velocity-run", "--set", "training"], "expected PATH=VALUE"),
     (["velocity-run", "--seconds", "0.5"], "--seconds: must be more than 1 s"),
+    (["velocity-run", "--max-steps", "1000", "--give-up", "2000"],
+     "--give-up: must be at most --max-steps (1,000); got 2,000"),
 ])
 def test_user_errors_are_one_line_and_exit_2(script, argv, words, capsys, tmp_path):
     assert script.main([*argv, "--run-dir", str(tmp_path / "run")]) == 2

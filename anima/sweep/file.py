@@ -263,6 +263,7 @@ class UntilBar(_Model):
 
     every: Steps
     bar: Str | None = None  # the bar's name; default: the variant's base spec's file stem
+    give_up: Steps | None = None  # decisions after which an unmet bar ends a trial
     episodes: Envs = 16
     seconds: Positive = 10.0
 
@@ -344,6 +345,9 @@ class Sweep(_Model):
         if "/" in text or "\\" in text or text.startswith("."):
             raise fail("is a directory name, not a path: --runs DIR says where the trials go",
                        "trial_name")
+        if self.until_bar is not None and (self.until_bar.give_up or 0) > self.steps:
+            raise fail(f"must be at most steps ({self.steps:,}): the trials train no further "
+                       f"(got {self.until_bar.give_up:,})", "until_bar", "give_up")
         return self
 
     @property

@@ -125,7 +125,8 @@ def _until_bar(sweep: sweep_file.Sweep, variant: sweep_file.Variant, storage: Pa
     if u is None:
         return None
     return {"bar": u.bar_of(variant.base), "bar_spec": str(_bar_spec_file(storage, variant.base)),
-            "every": u.every, "episodes": u.episodes, "seconds": u.seconds}
+            "every": u.every, "episodes": u.episodes, "seconds": u.seconds,
+            "give_up": u.give_up}
 
 
 # -- running it --------------------------------------------------------------------
@@ -419,8 +420,9 @@ def _dry_run(plan: sweep_file.Plan, storage: Path, runs: Path | None) -> int:
     print("  evals: " + "; ".join(ev.label for ev in plan.sweep.evals))
     if (u := plan.sweep.until_bar) is not None:
         bars = sorted({rec.until_bar["bar"] for rec in recs})
+        give_up = "" if u.give_up is None else f"; given up at {u.give_up:,} if unmet"
         print(f"  until the bar of {', '.join(bars)}: an evaluation every {u.every:,} "
-              f"decisions ({u.episodes} x {u.seconds:g} s)")
+              f"decisions ({u.episodes} x {u.seconds:g} s){give_up}")
     return 0
 
 

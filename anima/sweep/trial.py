@@ -16,10 +16,11 @@ and a worker that dies takes only that process with it:
 - a retried trial waits for the previous attempt's process to let go of the run's
   ``train.lock``, then resumes from the newest checkpoint (``--resume`` semantics:
   the same step count, schedule and random streams);
-- a finished training leaves ``RUN/done`` holding the sweep's steps (an until_bar
-  trial's measurement, in ``RUN/time_to_bar.jsonl``, finished within them: its bar met,
-  or its steps trained); each evaluation is cached in ``RUN/evals/KEY.json``, keyed by
-  its options and valid for the checkpoint it read.
+- a finished training leaves ``RUN/done`` holding the sweep's steps; an until_bar
+  trial is trained once its measurement, in ``RUN/time_to_bar.jsonl``, is finished
+  under the trial's settings (its bar met, or trained to where it gives up), so one that
+  gave up at 2M goes on in a sweep that gives up later; each evaluation is cached in
+  ``RUN/evals/KEY.json``, keyed by its options and valid for the checkpoint it read.
 
 A training process killed by a signal raises :class:`Interrupted` (Ray retries it);
 a user mistake or a crash raises :class:`Failed` with the log's last line.
@@ -75,7 +76,7 @@ class Record:
     report_steps: int
     backend: str | None = None
     # with until_bar: {"bar": name, "bar_spec": the spec file the bar reads, "every",
-    # "episodes", "seconds"} (anima.time_to_bar.Trial's, its steps the sweep's)
+    # "episodes", "seconds", "give_up"} (anima.time_to_bar.Trial's, its steps the sweep's)
     until_bar: dict | None = None
 
 
@@ -115,10 +116,21 @@ def cached_eval(run_dir: Path, options: dict) -> dict | None:
     return stored["result"]
 
 
+def trained(rec: Record) -> bool:
+    """Whether the trial's training is over: a plain trial's steps trained (its ``done``);
+    an until_bar trial's measurement finished under the trial's settings (its bar met,
+    or trained to where it gives up: one that gave up earlier goes on)."""
+    if rec.until_bar is None:
+        return done_steps(Path(rec.run_dir)) >= rec.steps
+    from anima import time_to_bar as ttb
+
+    return ttb.finished(ttb.report(ttb.peek_log(Path(rec.run_dir) / ttb.LOG), measurement(rec)))
+
+
 def finished(rec: Record) -> dict | None:
     """The trial's result (:func:`execute`'s), if it is trained and each evaluation is
     cached; else None."""
-    if done_steps(Path(rec.run_dir)) < rec.steps:
+    if not trained(rec):
         return None
     results = {}
     for label, options in rec.evals:
@@ -163,7 +175,8 @@ def _measurement(until_bar: dict, spec_file: str, seed: int, steps: int):
     from anima import time_to_bar as ttb
 
     return ttb.Trial(until_bar["bar"], Path(spec_file), seed, until_bar["every"], steps, {},
-                     until_bar["episodes"], until_bar["seconds"], Path(until_bar["bar_spec"]))
+                     until_bar["episodes"], until_bar["seconds"], Path(until_bar["bar_spec"]),
+                     until_bar["give_up"])
 
 
 def _result(rec: Record, evals: dict) -> dict:
@@ -181,7 +194,7 @@ def execute(rec: Record) -> dict:
     with until_bar, "time_to_bar" (:func:`time_to_bar`)."""
     run = Path(rec.run_dir)
     attempt = _attempt(rec)
-    if done_steps(run) < rec.steps:
+    if not trained(rec):
         _set_state(rec, "training", attempt)
         _wait_for_lock(run)
         _train(rec)

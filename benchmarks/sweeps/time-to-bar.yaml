@@ -4,6 +4,8 @@
 # them) and is evaluated every 500k decisions (16 held speeds x 10 s); it stops at the
 # first evaluation that meets the bar. The table gives, per variant, the decisions and
 # the training minutes to the bar over three seeds. Not run yet (hours on 2 cores).
+# time-to-bar-screen.yaml first rules out the candidates whose seed 0 misses the bar
+# by 2M decisions (the goal's limit); take those out below, then, with the same runs:
 #   anima sweep benchmarks/sweeps/time-to-bar.yaml
 spec: ../../presets/velocity-run.yaml
 seeds: 3
