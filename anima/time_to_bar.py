@@ -253,9 +253,7 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
     if (why := problem(trial.name, spec)) is not None:
         raise UsageError(f"{trial.name!r} {why}")
     backend = backend or spec.physics.backend
-    cadence = (runner.REPORT_STEPS if report_steps is None else report_steps,
-               runner.CHECKPOINT_STEPS if checkpoint_steps is None else checkpoint_steps,
-               runner.CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds)
+    cadence = _cadence(report_steps, checkpoint_steps, checkpoint_seconds)
     resume = (run_dir / "spec.yaml").is_file()
     clock = Clock()
     clock.start()
@@ -272,18 +270,17 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
         append(log, {"event": "start", "step": start.step, "time": time.time(),
                      "cores": cores(), **trial.settings()})
         evals = [r for r in current(records) if r["step"] <= start.step]
-        done = {r["step"] for r in evals}
         if evals:
             last_eval["line"] = verdict(evals[-1])
         last = min(trial.last_step, run.total)
         try:
             while True:
-                if run.step not in done and (run.step >= last or (
+                evaluated = bool(evals) and evals[-1]["step"] == run.step
+                if not evaluated and (run.step >= last or (
                         run.step > 0 and run.step >= _next_point(evals, trial.every))):
                     rec = _evaluate_at(run.step, run_dir, trial, spec, bar_spec, clock)
                     append(log, rec)
                     evals.append(rec)
-                    done.add(run.step)
                     last_eval["line"] = verdict(rec)
                     progress(f"time_to_bar: {last_eval['line']} (evaluated in "
                              f"{rec['eval_s']:.0f} s; {rec['train_s'] / 60:.1f} min of training)")
@@ -297,6 +294,16 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
         finally:
             run.close()
     return report(read_log(log), trial)
+
+
+def _cadence(report_steps: int | None, checkpoint_steps: int | None,
+             checkpoint_seconds: float | None) -> tuple:
+    """(report steps, checkpoint steps, checkpoint seconds): ``anima train``'s where not given."""
+    from anima.train import runner
+
+    return (runner.REPORT_STEPS if report_steps is None else report_steps,
+            runner.CHECKPOINT_STEPS if checkpoint_steps is None else checkpoint_steps,
+            runner.CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds)
 
 
 def _with_verdict(progress: Callable[[str], None], last_eval: dict) -> Callable[[str], None]:
