@@ -17,3 +17,5 @@ variants:
   - {name: epochs-2, training.epochs: 2}
   - {name: envs-128, training.envs: 128, training.batch_size: 512}
   - {name: hidden-128, training.hidden: [128, 128]}
+  - {name: batch-1024, training.batch_size: 1024}
+  - {name: gamma-0.99, training.gamma: 0.99}

@@ -25,3 +25,8 @@ variants:
   - {name: envs-128, training.envs: 128, training.batch_size: 512}
   # a smaller net: 2x128, a cheaper update per decision
   - {name: hidden-128, training.hidden: [128, 128]}
+  # larger minibatches: 2 Adam steps an epoch, not 8, so the adaptive learning rate
+  # settles higher for the same change of the policy
+  - {name: batch-1024, training.batch_size: 1024}
+  # a longer horizon: 0.99 (about 2.5 s at 40 Hz) in place of 0.97
+  - {name: gamma-0.99, training.gamma: 0.99}
