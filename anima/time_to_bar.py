@@ -275,15 +275,9 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
         last = min(trial.last_step, run.total)
         try:
             while True:
-                evaluated = bool(evals) and evals[-1]["step"] == run.step
-                if not evaluated and (run.step >= last or (
-                        run.step > 0 and run.step >= _next_point(evals, trial.every))):
+                if _evaluation_due(evals, run.step, last, trial.every):
                     rec = _evaluate_at(run.step, run_dir, trial, spec, bar_spec, clock)
-                    append(log, rec)
-                    evals.append(rec)
-                    last_eval["line"] = verdict(rec)
-                    progress(f"time_to_bar: {last_eval['line']} (evaluated in "
-                             f"{rec['eval_s']:.0f} s; {rec['train_s'] / 60:.1f} min of training)")
+                    _record(rec, log, evals, last_eval, progress)
                     if rec["ok"]:
                         break
                 if run.step >= last:
@@ -294,6 +288,25 @@ def measure(trial: Trial, run_dir: Path, *, progress: Callable[[str], None] | No
         finally:
             run.close()
     return report(read_log(log), trial)
+
+
+def _record(rec: dict, log: Path, evals: list[dict], last_eval: dict,
+            progress: Callable[[str], None]) -> None:
+    """One evaluation's record: appended to the log and to ``evals``, the progress
+    line's latest verdict, and said."""
+    append(log, rec)
+    evals.append(rec)
+    last_eval["line"] = verdict(rec)
+    progress(f"time_to_bar: {last_eval['line']} (evaluated in {rec['eval_s']:.0f} s; "
+             f"{rec['train_s'] / 60:.1f} min of training)")
+
+
+def _evaluation_due(evals: list[dict], step: int, last: int, every: int) -> bool:
+    """Whether the run at ``step`` is evaluated now: not yet at this step, and at the
+    last step or past the next evaluation point."""
+    if evals and evals[-1]["step"] == step:
+        return False
+    return step >= last or (step > 0 and step >= _next_point(evals, every))
 
 
 def _cadence(report_steps: int | None, checkpoint_steps: int | None,
