@@ -192,6 +192,17 @@ def _add_holds_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", type=_assignment, action="append", default=[], metavar="LABEL=VALUE")
 
 
+def _add_locks_argument(p: argparse.ArgumentParser) -> None:
+    """``--without-locks`` or ``--with-locks``: run the policy with the spec's locks removed
+    or kept (neither: removed for a run whose locks faded out in training, else kept)."""
+    locks = p.add_mutually_exclusive_group()
+    locks.add_argument("--without-locks", dest="without_locks", action="store_true", default=None,
+                       help="run with the spec's locks removed (the default for a run whose "
+                            "locks faded out in training: lock_fade)")
+    locks.add_argument("--with-locks", dest="without_locks", action="store_false", default=None,
+                       help="keep the spec's locks, even for a run whose locks faded out")
+
+
 def _add_labels_command(sub) -> None:
     p = sub.add_parser("labels", help="list the info labels")
     p.add_argument("--json", action="store_true")
@@ -249,12 +260,7 @@ def _add_eval_command(sub) -> None:
                         "from a random horizontal direction; reports the fall rate under pushes")
     p.add_argument("--push-duration", type=_positive_float, default=0.1, metavar="S",
                    help="how long each --push lasts, seconds (default 0.1; whole control steps)")
-    locks = p.add_mutually_exclusive_group()
-    locks.add_argument("--without-locks", dest="without_locks", action="store_true", default=None,
-                       help="evaluate with the spec's locks removed (the default for a run whose "
-                            "locks faded out in training: lock_fade)")
-    locks.add_argument("--with-locks", dest="without_locks", action="store_false", default=None,
-                       help="keep the spec's locks, even for a run whose locks faded out")
+    _add_locks_argument(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_delegate("evaluate"))
 
@@ -265,6 +271,7 @@ def _add_play_command(sub) -> None:
     p.add_argument("--headless", action="store_true")
     p.add_argument("--seconds", type=_positive_float, default=10.0)
     _add_holds_argument(p)
+    _add_locks_argument(p)
     p.set_defaults(func=_delegate("play"))
 
 
@@ -291,6 +298,7 @@ def _add_render_command(sub) -> None:
     p.add_argument("--seconds", type=_positive_float, default=10.0)
     p.add_argument("--frames", type=_int_in(1, MAX_FRAMES), default=6, help="frames in a .png strip")
     _add_holds_argument(p)
+    _add_locks_argument(p)
     p.set_defaults(func=_delegate("render"))
 
 

@@ -34,12 +34,14 @@ def status_line(env, t: float, targets, values) -> str:
     return f"{t:6.2f}s  " + ("  |  ".join(parts) if parts else "(no real-time items)")
 
 
-def play(pol, seconds: float, holds=None, out=None, realtime: bool = True) -> dict:
-    """Run one simulation for ``seconds``; returns {"steps", "episodes", "falls", "lag_s"}."""
+def play(pol, seconds: float, holds=None, out=None, realtime: bool = True,
+         without_locks: bool | None = None) -> dict:
+    """Run one simulation for ``seconds`` (``without_locks``: as in
+    :func:`anima.evaluate.unlocked`); returns {"steps", "episodes", "falls", "lag_s"}."""
     from anima.evaluate import make_env
 
     out = out or sys.stdout
-    env = make_env(pol, 1, holds)
+    env = make_env(pol, 1, holds, without_locks=without_locks)
     obs = env.reset()
     dt = env.ctrl_dt
     n_steps = int(round(seconds / dt))
@@ -82,7 +84,7 @@ def cli(args) -> int:
                          "use --headless to print targets and values in the terminal")
     pol = policy_lib.load(args.run_dir)
     holds = parse_holds(pol.spec, args.set)
-    result = play(pol, args.seconds, holds)
+    result = play(pol, args.seconds, holds, without_locks=args.without_locks)
     if result["lag_s"] > 0.1:
         print(f"warning: fell behind real time by up to {result['lag_s']:.2f} s", file=sys.stderr)
     return 0

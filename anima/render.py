@@ -192,11 +192,13 @@ class Renderer:
             self._gl = None
 
 
-def frames(pol, seconds: float, holds=None, width: int = WIDTH, height: int = HEIGHT):
-    """(fps, generator of uint8 [H, W, 3] frames) of ``pol`` playing for ``seconds``."""
+def frames(pol, seconds: float, holds=None, width: int = WIDTH, height: int = HEIGHT,
+           without_locks: bool | None = None):
+    """(fps, generator of uint8 [H, W, 3] frames) of ``pol`` playing for ``seconds``
+    (``without_locks``: as in :func:`anima.evaluate.unlocked`)."""
     from anima.evaluate import make_env
 
-    env = make_env(pol, 1, holds)
+    env = make_env(pol, 1, holds, without_locks=without_locks)
     every = max(1, int(np.ceil(1.0 / (env.ctrl_dt * MAX_FPS))))
     fps = 1.0 / (env.ctrl_dt * every)
     n_steps = int(round(seconds / env.ctrl_dt))
@@ -260,10 +262,11 @@ def strip(frames_iter, n_total: int, count: int, scale: int = 2) -> np.ndarray:
     return np.concatenate(chosen, axis=1)
 
 
-def render(pol, out, seconds: float, holds=None, strip_frames: int = 6) -> dict:
+def render(pol, out, seconds: float, holds=None, strip_frames: int = 6,
+           without_locks: bool | None = None) -> dict:
     """Render ``pol`` to ``out``: an mp4 video, or a .png strip of ``strip_frames``
     frames spread over the run; returns {"frames", "fps", "seconds"}."""
-    fps, gen = frames(pol, seconds, holds)
+    fps, gen = frames(pol, seconds, holds, without_locks=without_locks)
     if Path(out).suffix.lower() == ".png":
         n_total = int(round(seconds * fps))
         write_png(out, strip(gen, n_total, min(strip_frames, n_total)))
@@ -285,7 +288,8 @@ def cli(args) -> int:
     holds = parse_holds(pol.spec, args.set)
     if gl_platform() is None:
         raise UsageError(MISSING_GL)
-    result = render(pol, out, args.seconds, holds, strip_frames=args.frames)
+    result = render(pol, out, args.seconds, holds, strip_frames=args.frames,
+                    without_locks=args.without_locks)
     if out.suffix.lower() == ".png":
         print(f"wrote {out}: a strip of {result['frames']} frames over {args.seconds:g} s")
     else:

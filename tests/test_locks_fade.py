@@ -1,7 +1,10 @@
 """Locks that fade out: the partial hold on both backends, the schedule, the spec's
-``lock_fade``, training (metrics, exact resume) and evaluation without locks."""
+``lock_fade``, training (metrics, exact resume) and evaluation, play and render without
+locks."""
 
+import io
 import json
+import re
 from pathlib import Path
 
 import jax
@@ -19,7 +22,7 @@ from anima.physics.model import LOCK_SOLIMP, build, lock_equalities, lock_solimp
 from anima.train.fade import STRENGTH_KEY, Fade
 from anima.train.tally import EpisodeSums
 
-from _runs import deterministic, metrics_rows, train_as_a_fresh_process
+from _runs import deterministic, make_run, metrics_rows, train_as_a_fresh_process
 
 WALKER = characters.get("walker")
 ROOT = Path(__file__).parent.parent
@@ -269,15 +272,43 @@ def test_eval_without_locks_builds_a_model_without_lock_equalities():
         env.close()
 
 
-def test_eval_takes_without_locks_or_with_locks_not_both(capsys):
+@pytest.mark.parametrize("command", [["eval"], ["play"], ["render", "--out", "x.png"]])
+def test_eval_play_and_render_take_without_locks_or_with_locks_not_both(command, capsys):
     from anima.cli import build_parser
 
     parse = build_parser().parse_args
-    assert parse(["eval", "run"]).without_locks is None  # the run decides
-    assert parse(["eval", "run", "--without-locks"]).without_locks is True
-    assert parse(["eval", "run", "--with-locks"]).without_locks is False
-    assert main(["eval", "run", "--with-locks", "--without-locks"]) == 2
+    name, *rest = command
+    assert parse([name, "run", *rest]).without_locks is None  # the run decides
+    assert parse([name, "run", *rest, "--without-locks"]).without_locks is True
+    assert parse([name, "run", *rest, "--with-locks"]).without_locks is False
+    assert main([name, "run", *rest, "--with-locks", "--without-locks"]) == 2
     assert "not allowed with" in capsys.readouterr().err
+
+
+# The pelvis held in place by a translation lock; its height is printed every second.
+HELD_PELVIS = """
+character: walker
+initial_pose: stand
+realtime_info:
+  - {label: PelvisHeight, min: 0.5, max: 1.2}
+locks: {pelvis: [translation]}
+termination: {head_below: null, ground_contact: false, max_seconds: 10}
+"""
+
+
+def test_play_without_locks_lets_the_held_pelvis_fall(tmp_path):
+    from anima.play import play
+
+    pol = policy.load(make_run(tmp_path / "run", HELD_PELVIS, scramble=True))
+
+    def pelvis_height_after_two_seconds(without_locks):
+        out = io.StringIO()
+        play(pol, 2.0, out=out, realtime=False, without_locks=without_locks)
+        return float(re.findall(r"current\s+([-\d.]+)", out.getvalue())[-1])
+
+    held = pelvis_height_after_two_seconds(False)
+    assert abs(held - 1.0) < 0.02  # the standing pelvis's height, kept by the lock
+    assert pelvis_height_after_two_seconds(True) < held - 0.3  # the untrained policy collapses
 
 
 # -- training ---------------------------------------------------------------------
