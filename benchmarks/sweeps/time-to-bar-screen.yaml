@@ -19,3 +19,6 @@ variants:
   - {name: hidden-128, training.hidden: [128, 128]}
   - {name: batch-1024, training.batch_size: 1024}
   - {name: gamma-0.99, training.gamma: 0.99}
+  - {name: entropy-0.005, training.entropy_coef: 0.005}
+  - {name: lambda-0.9, training.gae_lambda: 0.9}
+  - {name: no-normalize, training.normalize: false}

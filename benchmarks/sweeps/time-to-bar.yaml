@@ -30,3 +30,9 @@ variants:
   - {name: batch-1024, training.batch_size: 1024}
   # a longer horizon: 0.99 (about 2.5 s at 40 Hz) in place of 0.97
   - {name: gamma-0.99, training.gamma: 0.99}
+  # an entropy bonus: ML-Agents' beta (fast has none), exploration kept up longer
+  - {name: entropy-0.005, training.entropy_coef: 0.005}
+  # shorter advantage traces: lambda 0.9 in place of 0.95, less variance, more bias
+  - {name: lambda-0.9, training.gae_lambda: 0.9}
+  # raw observations: no running normalization
+  - {name: no-normalize, training.normalize: false}
