@@ -222,6 +222,15 @@ def test_headline_and_summary_by_hand():
     assert table.cell(s["fall_rate"], "{:.2f}") == "0.25 ± 0.25 (0.00, –, 0.50)"
 
 
+def test_an_eval_with_no_tracking_samples_has_no_tracking_error_in_the_table():
+    untracked = {**_result(1.0, 0.0), "tracking_samples": 0}  # every episode ended within 1 s
+    row = table.headline(untracked)
+    assert row["mae/CoMVelX"] is None and row["sweep_worst_mae"] is None
+    assert row["fall_rate"] == 1.0
+    s = table.summarize_rows([table.headline({**_result(0.0, 0.2), "tracking_samples": 640}), row])
+    assert s["sweep_mean_mae"] == {"mean": 0.2, "std": 0.0, "runs": [0.2, None]}
+
+
 # -- finished trials: skipped, and runs trained elsewhere adopted -------------------
 
 def _trained(run_dir: Path, spec_path: Path, steps: int) -> None:

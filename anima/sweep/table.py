@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from typing import Iterable
 
+import numpy as np
+
 GAIT_KEYS = ("contact_correlation", "lead_consistency", "phase_offset", "flight_fraction",
              "step_time_asymmetry", "step_length_asymmetry")
 
@@ -46,12 +48,15 @@ TIME_TO_BAR_ROWS = (
 
 
 def headline(result: dict) -> dict:
-    """The numbers a head-to-head compares, from one eval result."""
+    """The numbers a head-to-head compares, from one eval result. Its tracking errors
+    are None (a table's "–") where it has no tracking samples: every episode ended
+    within the settling time, so the errors read 0 without measuring anything."""
     row = {"fall_rate": result["fall_rate"], "episode_s": result["mean_episode_seconds"]}
-    row.update({f"mae/{k}": v["mae"] for k, v in result["tracking"].items()})
+    tracked = bool(np.any(result.get("tracking_samples", 1)))
+    row.update({f"mae/{k}": v["mae"] if tracked else None for k, v in result["tracking"].items()})
     if "sweep" in result:
-        row["sweep_worst_mae"] = result["sweep"]["worst_mae"]
-        row["sweep_mean_mae"] = result["sweep"]["mean_mae"]
+        row["sweep_worst_mae"] = result["sweep"]["worst_mae"] if tracked else None
+        row["sweep_mean_mae"] = result["sweep"]["mean_mae"] if tracked else None
     for k, v in (result.get("means") or {}).items():
         row[f"mean/{k}"] = v
     gait = result.get("gait") or {}
@@ -63,8 +68,6 @@ def headline(result: dict) -> dict:
 def summarize(runs: dict[str, list]) -> dict:
     """Per key: mean and spread over the runs with a value, and every run (None where
     that seed has no value, so that each run keeps its seed's place)."""
-    import numpy as np
-
     summary = {}
     for k, row in runs.items():
         vals = [v for v in row if v is not None]
