@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-import numpy as np
+from anima.evaluate import tracked
 
 # (the bar, the measured figure, met?: None where docs/results.md judges by eye)
 Verdict = tuple[str, str, bool | None]
@@ -35,7 +35,7 @@ def judge(name: str, result: dict, spec) -> Verdict:
     tracking samples (every episode ended within the settling time: its errors read 0)
     meets no bar."""
     bar, measured, ok = _bar_of(name, (result.get("sweep") or {}).get("label"))(result, spec)
-    if ok and not np.any(result.get("tracking_samples", 1)):
+    if ok and not tracked(result):
         return bar, f"{measured}; no tracking samples (every episode ended early)", False
     return bar, measured, ok
 

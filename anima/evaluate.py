@@ -115,6 +115,12 @@ def unlocked(spec, without_locks: bool | None = None):
     return spec
 
 
+def tracked(result: dict) -> bool:
+    """Whether an eval result measured any tracking error: with no tracking samples (every
+    episode ended within the settling time) its errors read 0 without measuring anything."""
+    return bool(np.any(result.get("tracking_samples", 1)))
+
+
 def make_env(pol, nsim: int, holds: Mapping[str, float] | None = None, seed: int = SEED,
              record: tuple[str, ...] = (), perturbations=None, without_locks: bool | None = None):
     """The environment of a loaded policy's spec, holding ``holds`` at every reset;

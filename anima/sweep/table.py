@@ -16,6 +16,8 @@ from typing import Iterable
 
 import numpy as np
 
+from anima.evaluate import tracked
+
 GAIT_KEYS = ("contact_correlation", "lead_consistency", "phase_offset", "flight_fraction",
              "step_time_asymmetry", "step_length_asymmetry")
 
@@ -48,15 +50,14 @@ TIME_TO_BAR_ROWS = (
 
 
 def headline(result: dict) -> dict:
-    """The numbers a head-to-head compares, from one eval result. Its tracking errors
-    are None (a table's "–") where it has no tracking samples: every episode ended
-    within the settling time, so the errors read 0 without measuring anything."""
+    """The numbers a head-to-head compares, from one eval result; its tracking errors
+    are None (a table's "–") where it measured none (:func:`anima.evaluate.tracked`)."""
     row = {"fall_rate": result["fall_rate"], "episode_s": result["mean_episode_seconds"]}
-    tracked = bool(np.any(result.get("tracking_samples", 1)))
-    row.update({f"mae/{k}": v["mae"] if tracked else None for k, v in result["tracking"].items()})
+    measured = tracked(result)
+    row.update({f"mae/{k}": v["mae"] if measured else None for k, v in result["tracking"].items()})
     if "sweep" in result:
-        row["sweep_worst_mae"] = result["sweep"]["worst_mae"] if tracked else None
-        row["sweep_mean_mae"] = result["sweep"]["mean_mae"] if tracked else None
+        row["sweep_worst_mae"] = result["sweep"]["worst_mae"] if measured else None
+        row["sweep_mean_mae"] = result["sweep"]["mean_mae"] if measured else None
     for k, v in (result.get("means") or {}).items():
         row[f"mean/{k}"] = v
     gait = result.get("gait") or {}
