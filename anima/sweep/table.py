@@ -53,11 +53,11 @@ def headline(result: dict) -> dict:
     """The numbers a head-to-head compares, from one eval result; its tracking errors
     are None (a table's "–") where it measured none (:func:`anima.evaluate.tracked`)."""
     row = {"fall_rate": result["fall_rate"], "episode_s": result["mean_episode_seconds"]}
-    measured = tracked(result)
-    row.update({f"mae/{k}": v["mae"] if measured else None for k, v in result["tracking"].items()})
+    errors = {f"mae/{k}": v["mae"] for k, v in result["tracking"].items()}
     if "sweep" in result:
-        row["sweep_worst_mae"] = result["sweep"]["worst_mae"] if measured else None
-        row["sweep_mean_mae"] = result["sweep"]["mean_mae"] if measured else None
+        errors.update(sweep_worst_mae=result["sweep"]["worst_mae"],
+                      sweep_mean_mae=result["sweep"]["mean_mae"])
+    row.update(errors if tracked(result) else dict.fromkeys(errors))
     for k, v in (result.get("means") or {}).items():
         row[f"mean/{k}"] = v
     gait = result.get("gait") or {}

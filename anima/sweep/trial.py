@@ -45,8 +45,9 @@ from pathlib import Path
 DONE = "done"
 EVALS = "evals"
 LOCK_WAIT_S = 600.0  # how long a retried trial waits for its previous attempt's process
-PARENT_POLL_S = 0.1  # how soon a training process notices its worker died (a tiny trial trains
-# 1,000+ decisions a second: a slower poll lets an orphan run on to its last step)
+# how soon a training process notices its worker died (a tiny trial trains 1,000+
+# decisions a second: a slower poll lets an orphan run on to its last step)
+PARENT_POLL_S = 0.1
 STOP_WAIT_S = 300.0  # how long a cancelled trial gives its training to checkpoint
 WAIT_S = 0.5  # the task's polls of its process
 
