@@ -288,6 +288,28 @@ def test_init_mean_pose_starts_the_policy_at_the_initial_pose():
                        "training: {init_mean: crouch}\n")
 
 
+def test_init_std_sets_the_untrained_policys_spread():
+    from anima.ppo import networks
+    from anima.ppo.learner import Learner, resolve
+
+    spec = spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
+                          "training: {preset: fast, init_std: 0.2}\n")
+    cfg = resolve(spec.training)
+    plain = spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n")
+    assert cfg.init_std == 0.2 and resolve(plain.training).init_std == networks.INIT_STD
+    learner = Learner(cfg, obs_dim=5, action_dim=3)
+    state = learner.init(0)
+    obs = np.zeros((4096, 5), np.float32)
+    mean, _ = learner.policy_apply(state.params, networks.normalize(state.normalizer, obs))
+    action, _ = learner.act(state.params, state.normalizer, obs, state.key, 0)
+    spread = np.std(np.asarray(action - mean), axis=0)
+    np.testing.assert_allclose(spread, 0.2, rtol=0.05)
+    for bad in ("0", "1.5"):
+        with pytest.raises(spec_lib.SpecError, match="training.init_std"):
+            spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
+                           f"training: {{init_std: {bad}}}\n")
+
+
 def test_adaptive_learning_rate_follows_the_kl_target():
     from anima.ppo.learner import resolve
 

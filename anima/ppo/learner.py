@@ -45,6 +45,9 @@ class Config:
     # at full strength (the last layer's bias), "zero" = mid-range targets at half
     # strength (ML-Agents' Walker)
     init_mean: str = "zero"
+    # the untrained policy's standard deviation, in every action dimension (actions
+    # span [-1, 1]); the spread is learned from there
+    init_std: float = networks.INIT_STD
     # adaptive step size (rsl_rl's schedule): after each iteration the learning rate is
     # divided by 1.5 when the policy's KL divergence from the rollout's exceeded twice
     # this, multiplied by 1.5 when it stayed under half of it; 0 turns it off
@@ -106,7 +109,8 @@ def resolve(training, steps: int | None = None, envs: int | None = None,
     cfg = Config(unroll=int(unroll), **{k: merged[k] for k in (
         "steps", "envs", "seed", "learning_rate", "entropy_coef", "clip_epsilon", "gae_lambda",
         "gamma", "batch_size", "epochs", "normalize")}, hidden=tuple(merged["hidden"]),
-        init_mean=merged.get("init_mean", "zero"), kl_target=float(merged.get("kl_target", 0.0)))
+        init_mean=merged.get("init_mean", "zero"), kl_target=float(merged.get("kl_target", 0.0)),
+        init_std=float(merged.get("init_std", networks.INIT_STD)))
     if cfg.batch_size > cfg.buffer_size:
         raise UsageError(f"training.batch_size ({cfg.batch_size}) must be at most the buffer "
                          f"(envs × unroll = {cfg.envs} × {cfg.unroll} = {cfg.buffer_size})")
@@ -166,7 +170,7 @@ class Learner:
         self.cfg, self.mirror = cfg, mirror
         self.obs_dim, self.action_dim = obs_dim, action_dim
         self.init_params, self.policy_apply, self.value_apply = networks.make(
-            obs_dim, action_dim, cfg.hidden)
+            obs_dim, action_dim, cfg.hidden, cfg.init_std)
         self.tx = optimizer()
         self.loss = functools.partial(
             losses.ppo_loss, policy_apply=self.policy_apply, value_apply=self.value_apply,

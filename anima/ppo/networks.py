@@ -16,6 +16,7 @@ with swish (x · sigmoid(x)) between the Dense layers and none after the last.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple, Sequence
 
 import flax.linen as nn
@@ -24,6 +25,7 @@ import jax.numpy as jnp
 
 OBS_CLIP = 10.0
 NORM_EPS = 1e-8
+INIT_STD = math.exp(-0.5)  # the untrained policy's spread, about 0.61
 
 
 class MLP(nn.Module):
@@ -66,15 +68,16 @@ def normalize(norm: Normalizer, obs):
     return jnp.clip((obs - norm.mean) / jnp.sqrt(norm.var + NORM_EPS), -OBS_CLIP, OBS_CLIP)
 
 
-def make(obs_dim: int, action_dim: int, hidden: Sequence[int]):
-    """(init(key) -> params, policy_apply, value_apply) for the given sizes."""
+def make(obs_dim: int, action_dim: int, hidden: Sequence[int], init_std: float = INIT_STD):
+    """(init(key) -> params, policy_apply, value_apply) for the given sizes; the
+    untrained policy's spread is ``init_std`` in every action dimension."""
     policy, value = MLP(tuple(hidden), action_dim), MLP(tuple(hidden), 1)
 
     def init(key):
         kp, kv = jax.random.split(key)
         dummy = jnp.zeros((1, obs_dim))
         return {"policy": policy.init(kp, dummy), "value": value.init(kv, dummy),
-                "log_std": jnp.full(action_dim, -0.5, jnp.float32)}
+                "log_std": jnp.full(action_dim, math.log(init_std), jnp.float32)}
 
     def policy_apply(params, obs_n):
         """Normalized observations [..., O] -> (mean [..., A], log_std [A])."""

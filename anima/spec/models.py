@@ -350,6 +350,7 @@ class Training(_Model):
     normalize: Bool | None = None
     init_mean: Annotated[Literal["pose", "zero"], BeforeValidator(choice("pose", "zero"))] | None = None
     kl_target: NonNegative | None = None
+    init_std: UnitOpen | None = None
 
     @field_validator("hidden", mode="after")
     @classmethod

@@ -13,6 +13,8 @@ until_bar: {every: 500000, give_up: 2000000}
 evals:
   - {sweep: CoMVelX}
 variants:
+  - {name: std-0.3, training.init_std: 0.3}
+  - {name: std-0.2, training.init_std: 0.2}
   - {name: kl-0.02, training.kl_target: 0.02}
   - {name: epochs-2, training.epochs: 2}
   - {name: envs-128, training.envs: 128, training.batch_size: 512}

@@ -16,6 +16,10 @@ evals:
 variants:
   # today's settings: fast (2x256, 64 x 32, minibatch 256, 4 epochs, lr 1e-3, kl_target 0.01)
   - {name: fast, training.preset: fast}
+  # less exploration noise: the untrained policy's spread 0.3 or 0.2 (fast's is 0.61 of
+  # the action range's half-width); less noise, fewer falls while it learns to balance
+  - {name: std-0.3, training.init_std: 0.3}
+  - {name: std-0.2, training.init_std: 0.2}
   # a larger step: the adaptive learning rate's target KL doubled (it settles near 6e-5
   # at 0.01, docs/training.md)
   - {name: kl-0.02, training.kl_target: 0.02}

@@ -153,6 +153,7 @@ export interface Training {
   normalize?: boolean | null;
   init_mean?: "pose" | "zero" | null;
   kl_target?: number | null;
+  init_std?: number | null;
 }
 
 /** Each field's default, where the model has one. */
