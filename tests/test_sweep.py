@@ -307,6 +307,21 @@ report_steps: 256
 """
 
 
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_the_driver_even_when_sigint_was_ignored(signum):
+    """A sweep started in the background (``&``) inherits an ignored SIGINT; both signals
+    still reach the driver as KeyboardInterrupt, and its old handlers come back after."""
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with runner.stopped_by_signals():
+                os.kill(os.getpid(), signum)
+                time.sleep(5)  # the handler raises first
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
 @pytest.fixture
 def trial_env(tmp_path, monkeypatch):
     """Ray's nodes on the loopback address (runner.LOCAL_ONLY, read when ray is first

@@ -21,9 +21,12 @@ path every node reaches)::
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import signal
 import sys
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -153,11 +156,32 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
         num_cpus=cpus_per_trial, max_retries=retries,
         retry_exceptions=[trial_lib.Interrupted])
     try:
-        _drive(ray, remote, todo, trials_at_once, results, failed, progress_s, say)
+        with stopped_by_signals():
+            _drive(ray, remote, todo, trials_at_once, results, failed, progress_s, say)
     finally:
         if started_here:
             ray.shutdown()
     return results, failed
+
+
+@contextlib.contextmanager
+def stopped_by_signals():
+    """SIGINT and SIGTERM stop the driver as Ctrl-C does (KeyboardInterrupt: the running
+    trials checkpoint and stop). SIGINT counts even where the sweep was started in the
+    background, where a shell starts it ignored. Off the main thread, a no-op."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    old = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
 
 
 def _finished(records: list[trial_lib.Record], say) -> tuple[dict, list]:

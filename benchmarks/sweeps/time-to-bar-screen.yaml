@@ -15,12 +15,13 @@ evals:
 variants:
   - {name: std-0.3, training.init_std: 0.3}
   - {name: std-0.2, training.init_std: 0.2}
-  - {name: kl-0.02, training.kl_target: 0.02}
-  - {name: epochs-2, training.epochs: 2}
-  - {name: envs-128, training.envs: 128, training.batch_size: 512}
-  - {name: hidden-128, training.hidden: [128, 128]}
+  - {name: fast, training.preset: fast}
   - {name: batch-1024, training.batch_size: 1024}
+  - {name: envs-128, training.envs: 128, training.batch_size: 512}
+  - {name: kl-0.02, training.kl_target: 0.02}
   - {name: gamma-0.99, training.gamma: 0.99}
   - {name: entropy-0.005, training.entropy_coef: 0.005}
   - {name: lambda-0.9, training.gae_lambda: 0.9}
+  - {name: hidden-128, training.hidden: [128, 128]}
+  - {name: epochs-2, training.epochs: 2}
   - {name: no-normalize, training.normalize: false}
