@@ -314,7 +314,7 @@ class Progress:
         for r in running:
             row = _last_row(r.run_dir)
             phase = states[r.name]["phase"]
-            what = (f"step {row.get('step', 0):,}/{r.steps:,}" if phase == "training"
+            what = (f"step {row.get('step', 0):,}/{_horizon(r):,}" if phase == "training"
                     else "evaluating")
             reward = row.get("Environment/Cumulative Reward")
             extra = f", reward {reward:.2f}" if isinstance(reward, (int, float)) else ""
@@ -333,17 +333,24 @@ class Progress:
         return state if state.get("time", 0) >= self.wall0 - 1 else {}
 
     def _eta(self, now: float) -> str:
-        """From the decisions trained in this session so far."""
+        """From the decisions trained in this session so far, to every trial's horizon
+        (an until_bar trial that meets its bar sooner ends sooner)."""
         gained, left = 0, 0
         for r in self.records:
             if r.name in self.bad:
                 continue
-            step = r.steps if r.name in self.done else _last_row(r.run_dir).get("step", 0)
+            step = _horizon(r) if r.name in self.done else _last_row(r.run_dir).get("step", 0)
             gained += max(0, step - self.first[r.name])
-            left += max(0, r.steps - step)
+            left += max(0, _horizon(r) - step)
         if not gained:
             return "–"
         return _duration(left * (now - self.t0) / gained)
+
+
+def _horizon(rec: trial_lib.Record) -> int:
+    """The decisions a trial trains at most: its steps, or an until_bar trial's give-up."""
+    give_up = (rec.until_bar or {}).get("give_up")
+    return rec.steps if give_up is None else min(rec.steps, give_up)
 
 
 def _last_row(run_dir: str) -> dict:
