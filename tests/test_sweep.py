@@ -328,7 +328,8 @@ def test_the_eta_counts_an_until_bar_trial_to_its_give_up(tmp_path, monkeypatch)
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_stops_the_driver_even_when_sigint_was_ignored(signum):
     """A sweep started in the background (``&``) inherits an ignored SIGINT; both signals
-    still reach the driver as KeyboardInterrupt, and its old handlers come back after."""
+    still reach the driver as KeyboardInterrupt, and its old handlers come back after.
+    Before Ray starts, SIGINT is let through, for the processes Ray starts."""
     before = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         with pytest.raises(KeyboardInterrupt):
@@ -336,6 +337,8 @@ def test_a_signal_stops_the_driver_even_when_sigint_was_ignored(signum):
                 os.kill(os.getpid(), signum)
                 time.sleep(5)  # the handler raises first
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        runner.let_sigint_through()  # before Ray starts its processes
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, before)
 

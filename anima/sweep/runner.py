@@ -150,13 +150,14 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
     failed: dict = {}
     if not todo:
         return results, failed
+    let_sigint_through()
     ray, started_here, trials_at_once = _ray_runtime(address, trials_at_once, cpus_per_trial,
                                                      say)
     remote = ray.remote(_task).options(
         num_cpus=cpus_per_trial, max_retries=retries,
         retry_exceptions=[trial_lib.Interrupted])
     try:
-        with stopped_by_signals():
+        with stopped_by_signals():  # after ray.init, which installs a SIGTERM handler of its own
             _drive(ray, remote, todo, trials_at_once, results, failed, progress_s, say)
     finally:
         if started_here:
@@ -164,11 +165,21 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
     return results, failed
 
 
+def let_sigint_through() -> None:
+    """SIGINT as Python's default (KeyboardInterrupt) where it was ignored, as a shell
+    starts a background job. The processes a local Ray runtime starts inherit it, and a
+    cancelled task's worker needs it: Ray cancels by raising SIGINT's KeyboardInterrupt
+    there, which does nothing while SIGINT is ignored."""
+    if (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.SIG_IGN):
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 @contextlib.contextmanager
 def stopped_by_signals():
     """SIGINT and SIGTERM stop the driver as Ctrl-C does (KeyboardInterrupt: the running
-    trials checkpoint and stop). SIGINT counts even where the sweep was started in the
-    background, where a shell starts it ignored. Off the main thread, a no-op."""
+    trials checkpoint and stop), SIGINT even where it was ignored. Off the main thread,
+    a no-op."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return

@@ -17,6 +17,7 @@ variants:
   - {name: std-0.2, training.init_std: 0.2}
   - {name: fast, training.preset: fast}
   - {name: batch-1024, training.batch_size: 1024}
+  - {name: unroll-16, training.unroll: 16}
   - {name: envs-128, training.envs: 128, training.batch_size: 512}
   - {name: kl-0.02, training.kl_target: 0.02}
   - {name: gamma-0.99, training.gamma: 0.99}

@@ -32,6 +32,10 @@ variants:
   # larger minibatches: 2 Adam steps an epoch, not 8, so the adaptive learning rate
   # settles higher for the same change of the policy
   - {name: batch-1024, training.batch_size: 1024}
+  # twice the iterations for the same learner work per decision: 64 x 16 = 1,024
+  # decisions an iteration, 4 minibatches of 256; the adaptive learning rate bounds each
+  # iteration's change of the policy, so more iterations may learn faster per decision
+  - {name: unroll-16, training.unroll: 16}
   # a longer horizon: 0.99 (about 2.5 s at 40 Hz) in place of 0.97
   - {name: gamma-0.99, training.gamma: 0.99}
   # an entropy bonus: ML-Agents' beta (fast has none), exploration kept up longer
