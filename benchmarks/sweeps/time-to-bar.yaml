@@ -20,9 +20,11 @@ variants:
   # the action range's half-width); less noise, fewer falls while it learns to balance
   - {name: std-0.3, training.init_std: 0.3}
   - {name: std-0.2, training.init_std: 0.2}
-  # a larger step: the adaptive learning rate's target KL doubled (it settles near 6e-5
-  # at 0.01, docs/training.md)
+  # a larger step: the adaptive learning rate's target KL doubled, tripled, quadrupled
+  # (it settles near 3e-5 at 0.01 on velocity-run, near 7.5e-5 at 0.02)
   - {name: kl-0.02, training.kl_target: 0.02}
+  - {name: kl-0.03, training.kl_target: 0.03}
+  - {name: kl-0.04, training.kl_target: 0.04}
   # half the learner's time per iteration: 2 passes over each rollout, not 4
   - {name: epochs-2, training.epochs: 2}
   # twice the characters (128 x 32 = 4,096 decisions an iteration, 8 minibatches of 512)
