@@ -21,10 +21,10 @@ variants:
   - {name: envs-128, training.envs: 128, training.batch_size: 512}
   - {name: kl-0.02, training.kl_target: 0.02}
   - {name: gamma-0.99, training.gamma: 0.99}
-  - {name: entropy-0.005, training.entropy_coef: 0.005}
-  - {name: lambda-0.9, training.gae_lambda: 0.9}
   - {name: kl-0.04, training.kl_target: 0.04}
   - {name: kl-0.03, training.kl_target: 0.03}
+  - {name: entropy-0.005, training.entropy_coef: 0.005}
+  - {name: lambda-0.9, training.gae_lambda: 0.9}
   - {name: hidden-128, training.hidden: [128, 128]}
   - {name: epochs-2, training.epochs: 2}
   - {name: no-normalize, training.normalize: false}
