@@ -3,10 +3,11 @@
 # time. Each trial trains for at most 10M decisions (its learning rate decays over
 # them) and is evaluated every 500k decisions (16 held speeds x 10 s); it stops at the
 # first evaluation that meets the bar. The table gives, per variant, the decisions and
-# the training minutes to the bar over three seeds. Not run yet (hours on 2 cores).
+# the training minutes to the bar over three seeds. Not run in full (hours on 2 cores).
 # time-to-bar-screen.yaml first rules out the candidates whose seed 0 misses the bar
 # by 2M decisions (the goal's limit); take those out below, then, with the same runs:
-#   anima sweep benchmarks/sweeps/time-to-bar.yaml
+#   anima sweep benchmarks/sweeps/time-to-bar.yaml --runs runs/sweeps/time-to-bar/trials
+# The screen of 2026-12-22 ruled out every candidate (docs/benchmarks.md, "Time to skill").
 spec: ../../presets/velocity-run.yaml
 seeds: 3
 steps: 10000000
