@@ -308,8 +308,9 @@ report_steps: 256
 
 
 def test_the_eta_counts_an_until_bar_trial_to_its_give_up(tmp_path, monkeypatch):
-    """Two trials of 10M steps, one given up at 2M; 1M of each trained in 100 s of this
-    session leaves 1M + 9M, 500 s at that rate."""
+    """Three trials of 10M steps, two given up at 2M, one of those done at 1M (its bar
+    met); 1M of each trained in 100 s of this session leaves 1M + 9M, 333 s at that
+    rate."""
     def record(name, give_up):
         run = tmp_path / name
         run.mkdir()
@@ -317,12 +318,13 @@ def test_the_eta_counts_an_until_bar_trial_to_its_give_up(tmp_path, monkeypatch)
                             str(tmp_path / f"{name}.json"), (), 500_000, 600.0, 20_000,
                             until_bar=None if give_up is None else {"give_up": give_up})
 
-    records = [record("screened", 2_000_000), record("plain", None)]
+    records = [record("screened", 2_000_000), record("plain", None), record("met", 2_000_000)]
     monkeypatch.setattr(runner.time, "monotonic", lambda: 0.0)  # the session's start
     progress = runner.Progress(records, say=print)
     for rec in records:
         (Path(rec.run_dir) / "metrics.jsonl").write_text(json.dumps({"step": 1_000_000}) + "\n")
-    assert progress._eta(100.0) == "8m20s"
+    progress.done.add("met")
+    assert progress._eta(100.0) == "5m33s"
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])

@@ -350,9 +350,10 @@ class Progress:
         for r in self.records:
             if r.name in self.bad:
                 continue
-            step = _horizon(r) if r.name in self.done else _last_row(r.run_dir).get("step", 0)
+            step = _last_row(r.run_dir).get("step", 0)
             gained += max(0, step - self.first[r.name])
-            left += max(0, _horizon(r) - step)
+            if r.name not in self.done:
+                left += max(0, _horizon(r) - step)
         if not gained:
             return "–"
         return _duration(left * (now - self.t0) / gained)
