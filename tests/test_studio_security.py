@@ -646,18 +646,27 @@ def _call(port, method, path, body=None, **headers):
     return out
 
 
+def _ignore_sigint():
+    """As a shell starts a background job (``anima studio &`` in a script)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @pytest.mark.slow
-def test_served_beyond_loopback_token_and_ctrl_c_checkpoints(tmp_path, monkeypatch):
+@pytest.mark.parametrize("sigint_ignored", [False, True], ids=["foreground", "background"])
+def test_served_beyond_loopback_token_and_ctrl_c_checkpoints(tmp_path, monkeypatch,
+                                                             sigint_ignored):
     """``anima studio --host 0.0.0.0``: the URL carries a token and nothing is served
     without it; Ctrl-C in its terminal (SIGINT to its process group) reaches its trainer
-    once, through the studio, and the trainer checkpoints before the studio exits."""
+    once, through the studio, and the trainer checkpoints before the studio exits as
+    interrupted (130), also when it was started with SIGINT ignored."""
     monkeypatch.delenv("ANIMA_STUDIO_TOKEN", raising=False)
     script = tmp_path / "fake_trainer.py"
     script.write_text(FAKE_TRAINER)
     ws = tmp_path / "w"
     proc = subprocess.Popen([sys.executable, "-c", STUDIO.format(script=str(script), ws=str(ws))],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)  # its own group: as a terminal's job
+                            start_new_session=True,  # its own group: as a terminal's job
+                            preexec_fn=_ignore_sigint if sigint_ignored else None)
     try:
         first = proc.stdout.readline()
         found = re.search(r"http://[^/\s]+:(\d+)/\?token=(\S+)", first)

@@ -144,6 +144,7 @@ def cli(args) -> int:
     from pathlib import Path
 
     from anima.errors import UsageError
+    from anima.interrupts import let_sigint_through
     from anima.studio.workspace import Workspace
 
     check_port(args.port)
@@ -157,6 +158,7 @@ def cli(args) -> int:
     app = create_app(ws.root, served_hosts(args.host), token, limits)
     for line in announcement(args.host, sock.getsockname()[1], token, ws.root):
         print(line, flush=True)
+    let_sigint_through()  # Ctrl-C's path (exit 130) even when started in the background
     try:
         make_server(app, limits).run(sockets=[sock])
     finally:

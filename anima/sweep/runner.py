@@ -34,6 +34,7 @@ from typing import Callable
 
 from anima import time_to_bar as ttb
 from anima.errors import UsageError
+from anima.interrupts import let_sigint_through
 from anima.sweep import file as sweep_file
 from anima.sweep import table as table_lib
 from anima.sweep import trial as trial_lib
@@ -163,16 +164,6 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
         if started_here:
             ray.shutdown()
     return results, failed
-
-
-def let_sigint_through() -> None:
-    """SIGINT as Python's default (KeyboardInterrupt) where it was ignored, as a shell
-    starts a background job. The processes a local Ray runtime starts inherit it, and a
-    cancelled task's worker needs it: Ray cancels by raising SIGINT's KeyboardInterrupt
-    there, which does nothing while SIGINT is ignored."""
-    if (threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is signal.SIG_IGN):
-        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @contextlib.contextmanager
