@@ -42,7 +42,7 @@ REACH = {
     "locks": LOCKED,
     "termination": {"head_below": None, "ground_contact": False, "max_seconds": 2.0},
     # a short-horizon task: gamma 0.95, and the fixed step size (kl_target 0) learns it
-    # fastest (0.08 m after 150k decisions, against 0.14 m with fast's kl_target 0.01)
+    # fastest (0.08 m after 150k decisions, against 0.14 m with kl_target 0.01)
     "training": {"preset": "fast", "gamma": 0.95, "kl_target": 0.0},
 }
 
@@ -316,7 +316,7 @@ def test_adaptive_learning_rate_follows_the_kl_target():
     spec = spec_lib.loads("realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
                           "training: {preset: fast, learning_rate: 0.001}\n")
     cfg = resolve(spec.training)
-    assert cfg.kl_target == 0.01
+    assert cfg.kl_target == 0.02
     assert schedule.adapt_lr_scale(cfg, 1.0, 0.05) == pytest.approx(1 / 1.5)  # too far: smaller
     assert schedule.adapt_lr_scale(cfg, 1.0, 0.001) == pytest.approx(1.5)     # too timid: larger
     assert schedule.adapt_lr_scale(cfg, 1.0, 0.012) == 1.0                    # on target: kept

@@ -84,10 +84,12 @@ WALKER = dict(steps=30_000_000, envs=256, seed=0, hidden=(512, 512, 512), learni
 # (docs/training.md has the table): a 2×256 net (its update costs ~6x less per
 # decision than 3×512, and it learned as fast as 2×128 per decision), short frequent
 # updates (64 characters × 32 steps = 2048 decisions, 8 minibatches × 4 epochs), a
-# larger step size and a shorter horizon (γ 0.97: about 0.8 s at 40 Hz).
+# larger step size and a shorter horizon (γ 0.97: about 0.8 s at 40 Hz); the step size
+# adapted to a KL target of 0.02, searched on velocity-run's time to its bar
+# (docs/benchmarks.md, "Time to skill").
 FAST = dict(steps=2_000_000, envs=64, seed=0, hidden=(256, 256), learning_rate=1e-3,
             entropy_coef=0.0, clip_epsilon=0.2, gae_lambda=0.95, gamma=0.97,
-            batch_size=256, unroll=32, epochs=4, normalize=True, kl_target=0.01)
+            batch_size=256, unroll=32, epochs=4, normalize=True, kl_target=0.02)
 
 PRESETS = {"walker": WALKER, "fast": FAST}
 

@@ -1,10 +1,12 @@
-# docs/benchmarks.md, "Time to skill": the screen before benchmarks/sweeps/time-to-bar.yaml.
-# The goal is the bar within 2M decisions in every seed, so a candidate whose seed 0
-# has not met it by 2M is out. Each trial is the start of time-to-bar.yaml's trial of
-# the same name (the same spec, steps and evaluations; the learning rate decays over
-# 10M): with the same --runs, time-to-bar.yaml, its ruled-out variants taken out,
-# continues the survivors' seed 0 and trains their seeds 1 and 2 beside today's fast.
+# docs/benchmarks.md, "Time to skill": the screen of learner settings for the least
+# training time to velocity-run's bar (every held speed 0..3 m/s within 0.4 m/s MAE,
+# falls <= 1/3). The goal is the bar within 2M decisions in every seed, so a candidate
+# whose seed 0 has not met it by 2M is out. Each trial's learning rate decays over 10M
+# decisions, as in time-to-bar.yaml, so a screened trial is the start of the longer
+# measurement of the same settings. Evaluated every 500k decisions (16 held speeds x 10 s).
 #   anima sweep benchmarks/sweeps/time-to-bar-screen.yaml --runs runs/sweeps/time-to-bar/trials
+# Run 2026-12-22: no candidate met the bar by 2M; kl-0.02 came nearest, met it at 2.5M
+# in three seeds (time-to-bar.yaml) and became fast's KL target.
 name: time-to-bar-screen
 spec: ../../presets/velocity-run.yaml
 seeds: [0]
@@ -12,19 +14,41 @@ steps: 10000000
 until_bar: {every: 500000, give_up: 2000000}
 evals:
   - {sweep: CoMVelX}
+# every candidate is one change of fast as it was screened: 2x256, 64 x 32, minibatch
+# 256, 4 epochs, lr 1e-3 adapted to a KL target of 0.01
+set: {training.kl_target: 0.01}
 variants:
+  - {name: kl-0.01, training.kl_target: 0.01}  # fast as it was
+  # less exploration noise: the untrained policy's spread 0.3 or 0.2 (fast's is 0.61 of
+  # the action range's half-width); less noise, fewer falls while it learns to balance
   - {name: std-0.3, training.init_std: 0.3}
   - {name: std-0.2, training.init_std: 0.2}
-  - {name: fast, training.preset: fast}
+  # larger minibatches: 2 Adam steps an epoch, not 8, so the adaptive learning rate
+  # settles higher for the same change of the policy
   - {name: batch-1024, training.batch_size: 1024}
+  # twice the iterations for the same learner work per decision: 64 x 16 = 1,024
+  # decisions an iteration, 4 minibatches of 256; the adaptive learning rate bounds each
+  # iteration's change of the policy, so more iterations may learn faster per decision
   - {name: unroll-16, training.unroll: 16}
+  # twice the characters (128 x 32 = 4,096 decisions an iteration, 8 minibatches of 512)
   - {name: envs-128, training.envs: 128, training.batch_size: 512}
+  # a larger step: the adaptive learning rate's target KL doubled, tripled, quadrupled
+  # (it settles near 3e-5 at 0.01 on velocity-run, near 7.5e-5 at 0.02)
   - {name: kl-0.02, training.kl_target: 0.02}
-  - {name: gamma-0.99, training.gamma: 0.99}
-  - {name: kl-0.04, training.kl_target: 0.04}
   - {name: kl-0.03, training.kl_target: 0.03}
+  - {name: kl-0.04, training.kl_target: 0.04}
+  # a longer horizon: 0.99 (about 2.5 s at 40 Hz) in place of 0.97
+  - {name: gamma-0.99, training.gamma: 0.99}
+  # an entropy bonus: ML-Agents' beta (fast has none), exploration kept up longer
   - {name: entropy-0.005, training.entropy_coef: 0.005}
+  # shorter advantage traces: lambda 0.9 in place of 0.95, less variance, more bias
   - {name: lambda-0.9, training.gae_lambda: 0.9}
+  # a smaller net: 2x128, a cheaper update per decision
   - {name: hidden-128, training.hidden: [128, 128]}
+  # half the learner's time per iteration: 2 passes over each rollout, not 4
   - {name: epochs-2, training.epochs: 2}
+  # raw observations: no running normalization
   - {name: no-normalize, training.normalize: false}
+  # kl-0.02 with the changes that lengthened the training episodes most
+  - {name: kl-0.02-gamma-0.99, training.kl_target: 0.02, training.gamma: 0.99}
+  - {name: kl-0.02-envs-128, training.kl_target: 0.02, training.envs: 128, training.batch_size: 512}
