@@ -1,6 +1,7 @@
 """``anima sweep``: the sweep file's rules and expansion, the table, finished trials
 skipped, and a real Ray cluster that loses a worker mid-trial."""
 
+import contextlib
 import json
 import os
 import signal
@@ -359,31 +360,44 @@ def trial_env(tmp_path, monkeypatch):
     monkeypatch.setattr(constants, "ENABLE_RAY_CLUSTER", False)  # if ray was imported before
 
 
+KILL_BY_STEP = 1024  # a trial is killed with at least 1,024 of its 2,048 steps to go
+
+
 def _killer(runs: Path, seen: dict, stop: threading.Event):
     """Once a trial has a checkpoint and is still training, kill -9 the Ray worker
-    running it (the parent of its training process, named in its train.lock)."""
+    running it (the parent of its training process, named in its train.lock). The
+    training process is held (SIGSTOP) while its newest checkpoint is read and its
+    worker killed, so that however fast it trains, it is killed well before its last
+    step (a checkpoint at most KILL_BY_STEP), and it sees its parent gone from there."""
     import psutil
 
     while not stop.is_set():
         for run in sorted(runs.glob("*")):
-            lock, ckpts = run / "train.lock", sorted((run / "checkpoints").glob("*.ckpt"))
             try:
-                text = lock.read_text().split()
+                text = (run / "train.lock").read_text().split()
             except OSError:
                 continue
-            if not ckpts or len(text) < 2 or not text[1].isdigit():
-                continue
-            steps = [int(p.stem.split("_")[1]) for p in ckpts]
-            if max(steps) >= 2048:
+            if len(text) < 2 or not text[1].isdigit():
                 continue
             try:
-                worker = psutil.Process(int(text[1])).parent()
+                training = psutil.Process(int(text[1]))
+                training.suspend()
             except psutil.NoSuchProcess:
                 continue
-            seen.update(trial=run.name, checkpoint=max(steps), worker=worker.pid,
-                        worker_name=" ".join(worker.cmdline()[:1]))
-            os.kill(worker.pid, signal.SIGKILL)
-            return
+            try:
+                steps = [int(p.stem.split("_")[1]) for p in (run / "checkpoints").glob("*.ckpt")]
+                if not steps or max(steps) > KILL_BY_STEP:
+                    continue
+                worker = training.parent()
+                seen.update(trial=run.name, checkpoint=max(steps), worker=worker.pid,
+                            worker_name=" ".join(worker.cmdline()[:1]))
+                os.kill(worker.pid, signal.SIGKILL)
+                return
+            except psutil.NoSuchProcess:
+                continue
+            finally:
+                with contextlib.suppress(psutil.NoSuchProcess):
+                    training.resume()
         time.sleep(0.2)
 
 
