@@ -52,3 +52,9 @@ variants:
   # kl-0.02 with the changes that lengthened the training episodes most
   - {name: kl-0.02-gamma-0.99, training.kl_target: 0.02, training.gamma: 0.99}
   - {name: kl-0.02-envs-128, training.kl_target: 0.02, training.envs: 128, training.batch_size: 512}
+  # kl-0.02 with the two other candidates whose worst held speed was nearest at 2M
+  - {name: kl-0.02-std-0.3, training.kl_target: 0.02, training.init_std: 0.3}
+  - {name: kl-0.02-entropy-0.005, training.kl_target: 0.02, training.entropy_coef: 0.005}
+  # a wider clip: at kl_target 0.02 a third of the ratios were clipped at 0.2
+  - {name: kl-0.02-clip-0.3, training.kl_target: 0.02, training.clip_epsilon: 0.3}
+  - {name: kl-0.03-clip-0.3, training.kl_target: 0.03, training.clip_epsilon: 0.3}
