@@ -1,7 +1,9 @@
-"""SIGINT for the commands that must stop cleanly on it wherever they were started."""
+"""SIGINT and SIGTERM for the commands that must stop cleanly on them wherever they were
+started (the studio, the sweep driver)."""
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
 
@@ -16,3 +18,23 @@ def let_sigint_through() -> None:
     if (threading.current_thread() is threading.main_thread()
             and signal.getsignal(signal.SIGINT) is signal.SIG_IGN):
         signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+@contextlib.contextmanager
+def stopped_by_signals():
+    """SIGINT and SIGTERM raise KeyboardInterrupt in the block, as Ctrl-C does, SIGINT even
+    where it was ignored (the sweep driver: its running trials checkpoint and stop). The
+    old handlers come back after. Off the main thread, a no-op."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    old = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)

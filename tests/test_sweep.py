@@ -15,6 +15,7 @@ import jax
 import numpy as np
 import pytest
 
+from anima import interrupts
 from anima import policy as policy_lib
 from anima import spec as spec_lib
 from anima.cli import main
@@ -336,11 +337,11 @@ def test_a_signal_stops_the_driver_even_when_sigint_was_ignored(signum):
     before = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         with pytest.raises(KeyboardInterrupt):
-            with runner.stopped_by_signals():
+            with interrupts.stopped_by_signals():
                 os.kill(os.getpid(), signum)
                 time.sleep(5)  # the handler raises first
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
-        runner.let_sigint_through()  # before Ray starts its processes
+        interrupts.let_sigint_through()  # before Ray starts its processes
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, before)

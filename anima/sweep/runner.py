@@ -21,12 +21,9 @@ path every node reaches)::
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
-import signal
 import sys
-import threading
 import time
 import warnings
 from pathlib import Path
@@ -34,7 +31,7 @@ from typing import Callable
 
 from anima import time_to_bar as ttb
 from anima.errors import UsageError
-from anima.interrupts import let_sigint_through
+from anima.interrupts import let_sigint_through, stopped_by_signals
 from anima.sweep import file as sweep_file
 from anima.sweep import table as table_lib
 from anima.sweep import trial as trial_lib
@@ -164,26 +161,6 @@ def run(records: list[trial_lib.Record], *, address: str | None = None,
         if started_here:
             ray.shutdown()
     return results, failed
-
-
-@contextlib.contextmanager
-def stopped_by_signals():
-    """SIGINT and SIGTERM stop the driver as Ctrl-C does (KeyboardInterrupt: the running
-    trials checkpoint and stop), SIGINT even where it was ignored. Off the main thread,
-    a no-op."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    old = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
 
 
 def _finished(records: list[trial_lib.Record], say) -> tuple[dict, list]:
