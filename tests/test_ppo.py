@@ -81,6 +81,35 @@ def test_clipped_loss_on_a_hand_example():
     np.testing.assert_allclose(grads["log_std"], [-0.75 - 0.01], rtol=1e-5)
 
 
+def test_unclipped_value_loss_follows_the_target_past_the_clip():
+    policy_apply, value_apply = _fake_nets()
+    params = {"mean": jnp.array(0.0), "log_std": jnp.array([0.0]), "v": jnp.array(2.0)}
+    # value 2, acting value 1, target 3: past the clip (1.2), so clipped the loss is flat in v
+    batch = losses.Batch(obs=jnp.zeros((1, 1)), action=jnp.zeros((1, 1)), logp=jnp.zeros(1),
+                         value=jnp.array([1.0]), advantage=jnp.zeros(1),
+                         target=jnp.array([3.0]), mask=jnp.ones(1))
+    norm = networks.normalizer_init(1)
+
+    def value_loss(p, clip_value):
+        return losses.ppo_loss(p, norm, batch, policy_apply=policy_apply, value_apply=value_apply,
+                               clip_epsilon=0.2, entropy_coef=0.0, normalize_advantage=False,
+                               clip_value=clip_value)[1]["value_loss"]
+
+    np.testing.assert_allclose(value_loss(params, False), 0.5, rtol=1e-6)  # ½ (2 − 3)²
+    np.testing.assert_allclose(jax.grad(value_loss)(params, False)["v"], -1.0, rtol=1e-6)
+    np.testing.assert_allclose(value_loss(params, True), 1.62, rtol=1e-6)  # ½ (1.2 − 3)²
+    assert float(jax.grad(value_loss)(params, True)["v"]) == 0.0
+
+
+def test_clip_value_is_a_training_setting():
+    task = "realtime_info: [{label: CoMVelX, min: 0, max: 2}]\n"
+    on, off = spec_lib.loads(task), spec_lib.loads(task + "training: {clip_value: false}\n")
+    assert learner.resolve(on.training).clip_value is True
+    assert learner.resolve(off.training).clip_value is False
+    with pytest.raises(spec_lib.SpecError, match="training.clip_value"):
+        spec_lib.loads(task + "training: {clip_value: 3}\n")
+
+
 def test_gaussian_logp_matches_the_density():
     mean, log_std, a = jnp.array([0.5, -1.0]), jnp.array([0.0, math.log(2.0)]), jnp.array([1.0, 0.0])
     expected = sum(-0.5 * ((x - m) / math.exp(s)) ** 2 - s - 0.5 * math.log(2 * math.pi)

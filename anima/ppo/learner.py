@@ -52,6 +52,10 @@ class Config:
     # divided by 1.5 when the policy's KL divergence from the rollout's exceeded twice
     # this, multiplied by 1.5 when it stayed under half of it; 0 turns it off
     kl_target: float = 0.0
+    # the value loss clipped around the acting value by clip_epsilon (ML-Agents',
+    # CleanRL's and rsl_rl's form); False: the plain squared error (Stable-Baselines3's
+    # default, Brax's)
+    clip_value: bool = True
 
     @property
     def buffer_size(self) -> int:
@@ -112,7 +116,8 @@ def resolve(training, steps: int | None = None, envs: int | None = None,
         "steps", "envs", "seed", "learning_rate", "entropy_coef", "clip_epsilon", "gae_lambda",
         "gamma", "batch_size", "epochs", "normalize")}, hidden=tuple(merged["hidden"]),
         init_mean=merged.get("init_mean", "zero"), kl_target=float(merged.get("kl_target", 0.0)),
-        init_std=float(merged.get("init_std", networks.INIT_STD)))
+        init_std=float(merged.get("init_std", networks.INIT_STD)),
+        clip_value=bool(merged.get("clip_value", True)))
     if cfg.batch_size > cfg.buffer_size:
         raise UsageError(f"training.batch_size ({cfg.batch_size}) must be at most the buffer "
                          f"(envs × unroll = {cfg.envs} × {cfg.unroll} = {cfg.buffer_size})")
@@ -177,7 +182,7 @@ class Learner:
         self.loss = functools.partial(
             losses.ppo_loss, policy_apply=self.policy_apply, value_apply=self.value_apply,
             clip_epsilon=cfg.clip_epsilon, entropy_coef=cfg.entropy_coef, value_coef=VALUE_COEF,
-            mirror=mirror)
+            clip_value=cfg.clip_value, mirror=mirror)
         self.act = jax.jit(self.sample_action)
         self.value = jax.jit(self.state_value)
         self.update = jax.jit(self._update)

@@ -103,9 +103,11 @@ def gae(reward, value, next_value, terminated, done, gamma: float, lam: float):
 
 def ppo_loss(params, norm: networks.Normalizer, batch: Batch, *, policy_apply, value_apply,
              clip_epsilon: float, entropy_coef: float, value_coef: float = 0.5,
-             normalize_advantage: bool = True, mirror: Mirror | None = None):
-    """The clipped surrogate, the clipped value loss and the entropy bonus, plus, with a
-    ``mirror``, its augmentation and its loss: (loss, metrics).
+             normalize_advantage: bool = True, clip_value: bool = True,
+             mirror: Mirror | None = None):
+    """The clipped surrogate, the value loss (clipped unless ``clip_value`` is False)
+    and the entropy bonus, plus, with a ``mirror``, its augmentation and its loss:
+    (loss, metrics).
 
     The mirror loss is the mean squared gap, per action slot, between the policy's
     mean on the mirrored observations and the mirror of its mean on the observations,
@@ -134,10 +136,11 @@ def ppo_loss(params, norm: networks.Normalizer, batch: Batch, *, policy_apply, v
     pg_loss = avg(jnp.maximum(pg_loss1, pg_loss2))
 
     # value: squared error, clipped around the acting value as ML-Agents and CleanRL do
-    v_loss_unclipped = (value - batch.target) ** 2
-    v_clipped = batch.value + jnp.clip(value - batch.value, -clip_epsilon, clip_epsilon)
-    v_loss_clipped = (v_clipped - batch.target) ** 2
-    v_loss = 0.5 * avg(jnp.maximum(v_loss_unclipped, v_loss_clipped))
+    v_loss_each = (value - batch.target) ** 2
+    if clip_value:
+        v_clipped = batch.value + jnp.clip(value - batch.value, -clip_epsilon, clip_epsilon)
+        v_loss_each = jnp.maximum(v_loss_each, (v_clipped - batch.target) ** 2)
+    v_loss = 0.5 * avg(v_loss_each)
 
     entropy = gaussian_entropy(log_std)
     loss = pg_loss + value_coef * v_loss - entropy_coef * entropy

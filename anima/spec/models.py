@@ -351,6 +351,7 @@ class Training(_Model):
     init_mean: Annotated[Literal["pose", "zero"], BeforeValidator(choice("pose", "zero"))] | None = None
     kl_target: NonNegative | None = None
     init_std: UnitOpen | None = None
+    clip_value: Bool | None = None
 
     @field_validator("hidden", mode="after")
     @classmethod

@@ -154,6 +154,7 @@ export interface Training {
   init_mean?: "pose" | "zero" | null;
   kl_target?: number | null;
   init_std?: number | null;
+  clip_value?: boolean | null;
 }
 
 /** Each field's default, where the model has one. */
