@@ -6,7 +6,8 @@
 # measurement of the same settings. Evaluated every 500k decisions (16 held speeds x 10 s).
 #   anima sweep benchmarks/sweeps/time-to-bar-screen.yaml --runs runs/sweeps/time-to-bar/trials
 # Run 2026-12-22: no candidate met the bar by 2M; kl-0.02 came nearest, met it at 2.5M
-# in three seeds (time-to-bar.yaml) and became fast's KL target.
+# in three seeds (time-to-bar.yaml) and became fast's KL target. The candidates after
+# the fourteen one-change ones build on kl-0.02; none met the bar by 2M either.
 name: time-to-bar-screen
 spec: ../../presets/velocity-run.yaml
 seeds: [0]
@@ -58,3 +59,24 @@ variants:
   # a wider clip: at kl_target 0.02 a third of the ratios were clipped at 0.2
   - {name: kl-0.02-clip-0.3, training.kl_target: 0.02, training.clip_epsilon: 0.3}
   - {name: kl-0.03-clip-0.3, training.kl_target: 0.03, training.clip_epsilon: 0.3}
+  # kl-0.02 with the directions the one-change screen pointed to: a shorter horizon
+  # (gamma 0.99 was worse than 0.97) and longer advantage traces (lambda 0.9 was worse)
+  - {name: kl-0.02-gamma-0.95, training.kl_target: 0.02, training.gamma: 0.95}
+  - {name: kl-0.02-lambda-0.98, training.kl_target: 0.02, training.gae_lambda: 0.98}
+  # kl-0.02 with the plain squared-error value loss: clipped, a state's value moves at
+  # most 0.2 an iteration, and velocity-run's values grow to about 10
+  - {name: kl-0.02-no-clip-value, training.kl_target: 0.02, training.clip_value: false}
+  # kl-0.02 with the untrained policy holding the initial pose (init_mean: pose), not
+  # collapsing from mid-range targets within a second
+  - {name: kl-0.02-init-pose, training.kl_target: 0.02, training.init_mean: pose}
+  # kl-0.02-init-pose, which fell least at 2M, with a smaller spread or a larger step
+  - {name: kl-0.02-init-pose-std-0.4, training.kl_target: 0.02, training.init_mean: pose, training.init_std: 0.4}
+  - {name: kl-0.03-init-pose, training.kl_target: 0.03, training.init_mean: pose}
+  # kl-0.02 with twice the Adam steps per decision: minibatches of 128 (16 an epoch, the
+  # same arithmetic), or 8 epochs (twice the learner's time)
+  - {name: kl-0.02-batch-128, training.kl_target: 0.02, training.batch_size: 128}
+  - {name: kl-0.02-epochs-8, training.kl_target: 0.02, training.epochs: 8}
+  # twice the characters (4,096 decisions an iteration, minibatches of 512) with a larger
+  # step, and with the untrained policy holding the initial pose
+  - {name: kl-0.03-envs-128, training.kl_target: 0.03, training.envs: 128, training.batch_size: 512}
+  - {name: kl-0.02-envs-128-init-pose, training.kl_target: 0.02, training.envs: 128, training.batch_size: 512, training.init_mean: pose}
