@@ -80,3 +80,7 @@ variants:
   # step, and with the untrained policy holding the initial pose
   - {name: kl-0.03-envs-128, training.kl_target: 0.03, training.envs: 128, training.batch_size: 512}
   - {name: kl-0.02-envs-128-init-pose, training.kl_target: 0.02, training.envs: 128, training.batch_size: 512, training.init_mean: pose}
+  # kl-0.02 with a deeper net (3x256), and with unrolls of 64 steps (4,096 decisions an
+  # iteration from the same 64 characters, 16 minibatches of 256)
+  - {name: kl-0.02-hidden-3x256, training.kl_target: 0.02, training.hidden: [256, 256, 256]}
+  - {name: kl-0.02-unroll-64, training.kl_target: 0.02, training.unroll: 64}
