@@ -135,7 +135,7 @@ def ppo_loss(params, norm: networks.Normalizer, batch: Batch, *, policy_apply, v
     pg_loss2 = -adv * jnp.clip(ratio, 1.0 - clip_epsilon, 1.0 + clip_epsilon)
     pg_loss = avg(jnp.maximum(pg_loss1, pg_loss2))
 
-    # value: squared error, clipped around the acting value as ML-Agents and CleanRL do
+    # value: squared error, clipped around the acting value (ML-Agents', CleanRL's) when asked
     v_loss_each = (value - batch.target) ** 2
     if clip_value:
         v_clipped = batch.value + jnp.clip(value - batch.value, -clip_epsilon, clip_epsilon)
