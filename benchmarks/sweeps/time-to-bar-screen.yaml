@@ -7,7 +7,8 @@
 #   anima sweep benchmarks/sweeps/time-to-bar-screen.yaml --runs runs/sweeps/time-to-bar/trials
 # Run 2026-12-22: no candidate met the bar by 2M; kl-0.02 came nearest, met it at 2.5M
 # in three seeds (time-to-bar.yaml) and became fast's KL target. The candidates after
-# the fourteen one-change ones build on kl-0.02; none met the bar by 2M either.
+# the fourteen one-change ones build on kl-0.02 (but for the fixed learning rates and
+# kl-0.025, which change the step size alone); none met the bar by 2M either.
 name: time-to-bar-screen
 spec: ../../presets/velocity-run.yaml
 seeds: [0]
@@ -84,3 +85,11 @@ variants:
   # iteration from the same 64 characters, 16 minibatches of 256)
   - {name: kl-0.02-hidden-3x256, training.kl_target: 0.02, training.hidden: [256, 256, 256]}
   - {name: kl-0.02-unroll-64, training.kl_target: 0.02, training.unroll: 64}
+  # the step size fixed (no KL adaptation), decaying linearly over the 10M: 1e-4, near
+  # where kl-0.02's adaptive rate settled (7.5e-5), and 3e-4, ML-Agents' and the seed's
+  - {name: lr-1e-4, training.kl_target: 0, training.learning_rate: 0.0001}
+  - {name: lr-3e-4, training.kl_target: 0, training.learning_rate: 0.0003}
+  # between the KL targets that came nearest (0.02) and the next (0.03)
+  - {name: kl-0.025, training.kl_target: 0.025}
+  # kl-0.02 with a wider net: 2x512
+  - {name: kl-0.02-hidden-512, training.kl_target: 0.02, training.hidden: [512, 512]}
