@@ -505,6 +505,9 @@ R0 = "rewards: [{label: CoMVelX, objective: maximize, tol_min: 0, tol_max: 5, pr
     (RT + "scene: {type: stairs, steps: 2.5}\n", "scene.steps: must be an integer (got 2.5)"),
     (RT + "scene: {type: stairs, step_height: high}\n",
      "scene.step_height: must be a number (got 'high')"),
+    # a key with a line break, or an empty one, is quoted: the message stays one line
+    (RT + 'scene: {"\\n": 1}\n', "scene.'\\n': unknown key (scene 'flat' has no options)"),
+    (RT + 'scene: {"": 1}\n', "scene.'': unknown key (scene 'flat' has no options)"),
 ])
 def test_error_messages(text, message):
     if message is None:  # a duplicate key: YAML reports it first

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from anima import spec as spec_lib
@@ -46,6 +46,7 @@ def load_or_refuse(text: str) -> None:
 
 @FUZZ
 @given(documents)
+@example({"\n": None})  # a key that is a line break
 def test_random_documents_load_or_are_refused_in_one_line(doc):
     load_or_refuse(yaml.safe_dump(doc))
 

@@ -22,13 +22,17 @@ class SpecError(ValueError):
 
 
 def format_path(loc: Iterable) -> str:
-    """("rewards", 1, "tol_max") -> "rewards[1].tol_max"."""
+    """("rewards", 1, "tol_max") -> "rewards[1].tol_max". A key that is empty or holds a
+    line break or another unprintable character is quoted (``'\\n'``), so that the
+    message stays one line."""
     out = ""
     for part in loc:
         if isinstance(part, int) and not isinstance(part, bool):
             out += f"[{part}]"
         else:
-            out += f".{part}" if out else str(part)
+            text = str(part)
+            text = text if text.isprintable() and text else repr(text)
+            out += f".{text}" if out else text
     return out
 
 
